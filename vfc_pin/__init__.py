@@ -1,0 +1,14 @@
+"""vfc_pin: velocity field control (VFC) of robot manipulators on Pinocchio.
+
+Implements "A Robust Velocity Field Control": velocity fields ϑ(q), the exact
+inverse-dynamics VFC (4) and the robust PI/observer VFC (11)–(12), a closed-loop
+simulator with a realistic plant, and the paper's experiment.
+"""
+
+from . import exceptions
+from .exceptions import VfcError
+from .robot import Robot, bundled_urdf_path, paper_arm
+
+__version__ = "0.1.0"
+
+__all__ = ["Robot", "VfcError", "bundled_urdf_path", "exceptions", "paper_arm", "__version__"]

@@ -1,0 +1,121 @@
+"""The project's exception hierarchy.
+
+Every error that vfc_pin raises derives from :class:`VfcError`. Errors caused
+by bad input also derive from the matching built-in (``ValueError``,
+``KeyError``, ``FileNotFoundError``), so ``except ValueError`` keeps working.
+Errors keep their data as attributes, as pink's ``FrameNotFound`` does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class VfcError(Exception):
+    """Base class of every exception raised by vfc_pin."""
+
+
+class InputError(VfcError, ValueError):
+    """An argument has the wrong value, type or shape."""
+
+    def __init__(self, message: str, argument: str | None = None) -> None:
+        """Store the name of the offending argument beside the message."""
+        super().__init__(message)
+        self.argument = argument
+
+
+class ShapeError(InputError):
+    """An array argument has the wrong shape.
+
+    Attributes:
+        argument: the argument's name.
+        expected: the expected shape.
+        actual: the shape that came.
+    """
+
+    def __init__(
+        self, argument: str, expected: tuple[int, ...], actual: tuple[int, ...], meaning: str = ""
+    ) -> None:
+        """Build the message "q has shape (3,), expected (2,) = (nq,)"."""
+        what = f" = {meaning}" if meaning else ""
+        super().__init__(f"{argument} has shape {actual}, expected {expected}{what}", argument=argument)
+        self.expected = expected
+        self.actual = actual
+
+
+class NonFiniteError(InputError):
+    """An argument contains NaN or infinity."""
+
+
+class URDFError(InputError):
+    """A URDF could not be read, parsed or turned into a usable model."""
+
+
+class URDFNotFoundError(URDFError, FileNotFoundError):
+    """The URDF file does not exist."""
+
+
+class NameNotFoundError(InputError, KeyError):
+    """A name (frame, joint, robot) is unknown; the message lists the valid ones.
+
+    Attributes:
+        kind: what was looked up ("frame", "joint", "robot").
+        name: the name that was asked for.
+        valid: the names that exist.
+    """
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str], argument: str) -> None:
+        """Build the message listing the valid names."""
+        self.kind = kind
+        self.name = name
+        self.valid = list(valid)
+        super().__init__(
+            f"{argument}: unknown {kind} {name!r}; valid {kind}s are: {', '.join(self.valid)}",
+            argument=argument,
+        )
+
+    def __str__(self) -> str:
+        """Plain message (``KeyError`` would quote it)."""
+        return str(self.args[0])
+
+
+class FrameNotFoundError(NameNotFoundError):
+    """The end-effector frame is not in the model."""
+
+
+class JointNotFoundError(NameNotFoundError):
+    """A joint named (for example in ``locked_joints``) is not in the model."""
+
+
+class RobotNotFoundError(NameNotFoundError):
+    """No example-robot-data robot has this name."""
+
+
+class SingularityError(VfcError):
+    """A task Jacobian is singular where no damping was allowed."""
+
+
+class SimulationDiverged(VfcError):
+    """A closed-loop simulation blew up (raised only when asked to raise)."""
+
+    def __init__(self, time: float, reason: str) -> None:
+        """Keep the time [s] and the reason."""
+        super().__init__(f"simulation diverged at t = {time:.4f} s: {reason}")
+        self.time = time
+        self.reason = reason
+
+
+class ControllerStateError(VfcError, RuntimeError):
+    """A controller was used out of order (e.g. ``step`` before ``reset``)."""
+
+
+class OptionalDependencyError(VfcError, ImportError):
+    """An optional package (meshcat, matplotlib, dask) is needed and missing."""
+
+    def __init__(self, package: str, extra: str, feature: str) -> None:
+        """Say which package, for what, and how to install it."""
+        super().__init__(
+            f"{feature} needs the package {package!r}, which is not installed; "
+            f"install it with: pip install 'vfc_pin[{extra}]'"
+        )
+        self.package = package

@@ -1,0 +1,513 @@
+"""`Robot`: one wrapper around a ``pinocchio.Model`` and its ``Data``.
+
+Pinocchio supplies the true dynamics of (1), M(q) q̈ + C(q, q̇) q̇ + g(q) = τ, and
+the kinematics of the task coordinates y(q). The wrapper keeps one
+``pinocchio.Data`` per model and never rebuilds it (DESIGN.md, "Speed").
+
+Configuration q is Pinocchio's: a vector of length ``nq``. For revolute and
+prismatic joints that is the joint angle [rad] or displacement [m]; a
+continuous joint (unbounded revolute) takes two entries (cos θ, sin θ), which
+is why ``nq`` may exceed ``nv``. Velocities v, accelerations and torques live
+in the tangent space, length ``nv``. Use :meth:`Robot.configuration` to turn
+joint angles (length ``nv``) into q, and ``pinocchio.integrate`` (via
+:meth:`Robot.integrate`) rather than ``q + v dt``.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pickle
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree
+
+import numpy as np
+import pinocchio as pin
+
+from ._checks import FloatArray, positive_scalar, vector
+from .exceptions import (
+    FrameNotFoundError,
+    InputError,
+    JointNotFoundError,
+    RobotNotFoundError,
+    URDFError,
+    URDFNotFoundError,
+)
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _parse_task_axes(task_axes: Any) -> tuple[str, list[int]]:
+    if not isinstance(task_axes, str) or not task_axes:
+        raise InputError(
+            f"task_axes must be a non-empty string of distinct letters from 'xyz' "
+            f"(e.g. 'xz' or 'xyz'), got {task_axes!r}",
+            "task_axes",
+        )
+    if any(c not in _AXES for c in task_axes) or len(set(task_axes)) != len(task_axes):
+        raise InputError(
+            f"task_axes must be distinct letters from 'xyz' (e.g. 'xz' or 'xyz'), got {task_axes!r}",
+            "task_axes",
+        )
+    return task_axes, [_AXES[c] for c in task_axes]
+
+
+def bundled_urdf_path(name: str = "cicese_2dof.urdf") -> Path:
+    """Path of a URDF shipped with vfc_pin (works installed or from a checkout)."""
+    here = Path(__file__).resolve().parent
+    for cand in (here / "urdf" / name, here.parent / "urdf" / name):
+        if cand.is_file():
+            return cand
+    raise URDFNotFoundError(f"bundled URDF {name!r} not found beside {here}", "name")
+
+
+def _read_urdf(path_or_xml: str | os.PathLike[str]) -> tuple[str, Path | None]:
+    """Return (xml text, path or None), with clear errors for missing or malformed input."""
+    if isinstance(path_or_xml, os.PathLike) or (isinstance(path_or_xml, str) and "<" not in path_or_xml):
+        path = Path(os.fspath(path_or_xml)).expanduser()
+        if not path.is_file():
+            raise URDFNotFoundError(
+                f"path_or_xml: no URDF file at {str(path)!r} (expected a file path or URDF XML text)",
+                "path_or_xml",
+            )
+        return path.read_text(), path.resolve()
+    if not isinstance(path_or_xml, str):
+        raise URDFError(
+            f"path_or_xml must be a file path or URDF XML text, got {type(path_or_xml).__name__}",
+            "path_or_xml",
+        )
+    return path_or_xml, None
+
+
+def _validate_urdf(xml: str, where: str) -> None:
+    """Parse and validate with ElementTree and yourdfpy before Pinocchio sees it."""
+    try:
+        root = ElementTree.fromstring(xml.encode() if xml.lstrip().startswith("<?xml") else xml)
+    except ElementTree.ParseError as exc:
+        raise URDFError(f"path_or_xml: malformed XML in {where}: {exc}", "path_or_xml") from exc
+    if root.tag != "robot":
+        raise URDFError(
+            f"path_or_xml: {where} is not a URDF: its root element is <{root.tag}>, expected <robot>",
+            "path_or_xml",
+        )
+    import yourdfpy
+
+    try:
+        urdf = yourdfpy.URDF.load(
+            io.StringIO(xml), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+        )
+    except Exception as exc:  # yourdfpy raises assorted types on bad URDF
+        raise URDFError(f"path_or_xml: invalid URDF in {where}: {exc}", "path_or_xml") from exc
+    if not urdf.robot.links:
+        raise URDFError(f"path_or_xml: the URDF in {where} has no links", "path_or_xml")
+
+
+class Robot:
+    """A fixed-base arm: Pinocchio model, one Data, an end-effector frame and task axes.
+
+    The task coordinates are the end-effector frame's origin, in the world frame,
+    restricted to ``task_axes`` ("xz" for the paper's planar arm: y1 = x, y2 = z;
+    "xyz" for a spatial arm). ``task_dim = len(task_axes)``.
+
+    Attributes:
+        model: the ``pinocchio.Model`` (do not attach attributes to it).
+        data: the one ``pinocchio.Data`` used by every method.
+        visual_model: ``pinocchio.GeometryModel`` for viewers, or None.
+        nq, nv: configuration and tangent dimensions.
+        task_dim: number of task coordinates.
+        joint_names: names of the moving joints, in model order.
+        torque_limits: (nv,) [N m or N], from ``<limit effort>``.
+        viscous_friction: (nv,) [N m s/rad], from ``<dynamics damping>``.
+        coulomb_friction: (nv,) [N m], from ``<dynamics friction>``.
+        ee_frame: name of the end-effector frame.
+        task_axes: the task axes string.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        ee_frame: str | None = None,
+        task_axes: str = "xyz",
+        visual_model: pin.GeometryModel | None = None,
+        name: str | None = None,
+        urdf_path: Path | None = None,
+        package_dirs: Sequence[str] = (),
+    ) -> None:
+        """Wrap an existing Pinocchio model (prefer the ``from_*`` constructors)."""
+        if not isinstance(model, pin.Model):
+            raise InputError(f"model must be a pinocchio.Model, got {type(model).__name__}", "model")
+        if model.nv == 0:
+            raise URDFError("model has no moving joint (nv = 0)", "model")
+        self.model = model
+        self.data = model.createData()
+        self.visual_model = visual_model
+        self.name = name or model.name
+        self.urdf_path = urdf_path
+        self.package_dirs = list(package_dirs)
+        self.task_axes, self._axes = _parse_task_axes(task_axes)
+        self.task_dim = len(self._axes)
+        self.nq = model.nq
+        self.nv = model.nv
+        self.joint_names = [model.names[i] for i in range(1, model.njoints)]
+        if ee_frame is None:
+            ee_frame = model.frames[len(model.frames) - 1].name
+        body_frames = [f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
+        if not isinstance(ee_frame, str) or not model.existFrame(ee_frame):
+            raise FrameNotFoundError("frame", str(ee_frame), body_frames, "ee_frame")
+        self.ee_frame = ee_frame
+        self.ee_frame_id = model.getFrameId(ee_frame)
+        self.torque_limits = np.array(model.upperEffortLimit, dtype=float).copy()
+        self.viscous_friction = np.array(model.damping, dtype=float).copy()
+        self.coulomb_friction = np.array(model.friction, dtype=float).copy()
+        self._check_inertia()
+
+    # ---------------------------------------------------------------- constructors
+    @classmethod
+    def from_urdf(
+        cls,
+        path_or_xml: str | os.PathLike[str],
+        ee_frame: str | None = None,
+        task_axes: str = "xyz",
+        locked_joints: Sequence[str] = (),
+        package_dirs: Sequence[str] | None = None,
+        locked_configuration: Any = None,
+    ) -> Robot:
+        """Load an arm from a URDF file path or URDF XML text.
+
+        Args:
+            path_or_xml: a path to a ``.urdf`` file, or the XML text itself.
+            ee_frame: frame whose origin gives the task position; default: the
+                last frame of the model.
+            task_axes: world axes of the task coordinates, e.g. "xz" or "xyz".
+            locked_joints: joint names to fix (e.g. gripper fingers), held at
+                ``locked_configuration`` (default: the neutral configuration).
+            package_dirs: folders to resolve ``package://`` mesh paths for the
+                viewer; default: the URDF's folder and its parents.
+            locked_configuration: full-model q used for the locked joints.
+
+        Raises:
+            URDFNotFoundError: no file at the path.
+            URDFError: malformed XML, invalid URDF, or a singular mass matrix.
+            FrameNotFoundError, JointNotFoundError: unknown names (lists valid ones).
+        """
+        xml, path = _read_urdf(path_or_xml)
+        where = str(path) if path is not None else "the XML string"
+        _validate_urdf(xml, where)
+        try:
+            model = pin.buildModelFromXML(xml)
+        except Exception as exc:  # Boost/C++ errors become ours
+            raise URDFError(f"path_or_xml: Pinocchio could not build {where}: {exc}", "path_or_xml") from exc
+        if package_dirs is None:
+            package_dirs = [str(p) for p in (path.parents if path is not None else [])][:4]
+        visual = None
+        try:
+            visual = pin.buildGeomFromUrdfString(
+                model, xml, pin.GeometryType.VISUAL, package_dirs=list(package_dirs)
+            )
+        except Exception:  # meshes that cannot be resolved only cost the viewer
+            visual = None
+        return cls._finish(
+            model,
+            visual,
+            ee_frame,
+            task_axes,
+            locked_joints,
+            locked_configuration,
+            name=model.name,
+            urdf_path=path,
+            package_dirs=package_dirs,
+        )
+
+    @classmethod
+    def from_example_robot_data(
+        cls,
+        name: str,
+        ee_frame: str | None = None,
+        task_axes: str = "xyz",
+        locked_joints: Sequence[str] = (),
+        locked_configuration: Any = None,
+    ) -> Robot:
+        """Load a robot of ``example-robot-data`` by name (offline: the data is installed).
+
+        Example: ``Robot.from_example_robot_data("panda", ee_frame="panda_hand",
+        locked_joints=("panda_finger_joint1", "panda_finger_joint2"))``.
+        """
+        from example_robot_data.robots_loader import ROBOTS
+
+        if name not in ROBOTS:
+            raise RobotNotFoundError("robot", str(name), sorted(ROBOTS), "name")
+        loader = ROBOTS[name]()
+        wrapper = loader.robot
+        return cls._finish(
+            wrapper.model,
+            wrapper.visual_model,
+            ee_frame,
+            task_axes,
+            locked_joints,
+            locked_configuration,
+            name=name,
+            urdf_path=Path(loader.df_path).resolve(),
+            package_dirs=[str(Path(loader.model_path).resolve())],
+        )
+
+    @classmethod
+    def _finish(
+        cls,
+        model: pin.Model,
+        visual: pin.GeometryModel | None,
+        ee_frame: str | None,
+        task_axes: str,
+        locked_joints: Sequence[str],
+        locked_configuration: Any,
+        **kw: Any,
+    ) -> Robot:
+        _parse_task_axes(task_axes)
+        if isinstance(locked_joints, str):
+            locked_joints = (locked_joints,)
+        if locked_joints:
+            valid = [model.names[i] for i in range(1, model.njoints)]
+            ids = []
+            for j in locked_joints:
+                if j not in valid:
+                    raise JointNotFoundError("joint", str(j), valid, "locked_joints")
+                ids.append(model.getJointId(j))
+            q_ref = (
+                pin.neutral(model)
+                if locked_configuration is None
+                else vector(locked_configuration, model.nq, "locked_configuration", "(nq,) of the full model")
+            )
+            if visual is not None:
+                model, visual = pin.buildReducedModel(model, visual, ids, q_ref)
+            else:
+                model = pin.buildReducedModel(model, ids, q_ref)
+        return cls(model, ee_frame=ee_frame, task_axes=task_axes, visual_model=visual, **kw)
+
+    # ---------------------------------------------------------------- checks
+    def _check_inertia(self) -> None:
+        """Raise URDFError naming the joints that move no inertia (singular M)."""
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            q = self.random_configuration(rng)
+            M = self.mass_matrix(q)
+            d = np.diag(M)
+            scale = max(float(d.max()), 1e-300)
+            bad = [self._dof_joint_name(i) for i in range(self.nv) if d[i] <= 1e-12 * scale]
+            if bad:
+                raise URDFError(
+                    f"path_or_xml: joint(s) {', '.join(sorted(set(bad)))} move no mass or inertia "
+                    "(a moving link without <inertial>), so the mass matrix M(q) is singular",
+                    "path_or_xml",
+                )
+            if np.linalg.eigvalsh(M)[0] <= 1e-12 * scale:
+                raise URDFError(
+                    "path_or_xml: the mass matrix M(q) is singular at a sampled configuration "
+                    f"(eigenvalues {np.linalg.eigvalsh(M)}); check the links' <inertial>",
+                    "path_or_xml",
+                )
+
+    def _dof_joint_name(self, k: int) -> str:
+        for j in range(1, self.model.njoints):
+            jm = self.model.joints[j]
+            if jm.idx_v <= k < jm.idx_v + jm.nv:
+                return str(self.model.names[j])
+        return f"dof {k}"
+
+    def check_q(self, q: Any, name: str = "q") -> FloatArray:
+        """Return q as a checked (nq,) float array."""
+        return vector(q, self.nq, name, "(nq,)")
+
+    def check_v(self, v: Any, name: str = "v") -> FloatArray:
+        """Return v as a checked (nv,) float array."""
+        return vector(v, self.nv, name, "(nv,)")
+
+    # ---------------------------------------------------------------- dynamics (1)
+    def mass_matrix(self, q: Any) -> FloatArray:
+        """M(q) of (1), full symmetric (nv, nv) [kg m^2]."""
+        q = self.check_q(q)
+        pin.crba(self.model, self.data, q)
+        M = self.data.M
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q: Any, v: Any) -> FloatArray:
+        """C(q, v) of (1) in Christoffel form (Ṁ − 2C skew-symmetric), (nv, nv) [N m s]."""
+        q, v = self.check_q(q), self.check_v(v)
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v), copy=True)
+
+    def gravity_torque(self, q: Any) -> FloatArray:
+        """g(q) of (1), (nv,) [N m]."""
+        q = self.check_q(q)
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, q), copy=True)
+
+    def nonlinear_effects(self, q: Any, v: Any) -> FloatArray:
+        """C(q, v) v + g(q), (nv,) [N m]."""
+        q, v = self.check_q(q), self.check_v(v)
+        return np.array(pin.nonLinearEffects(self.model, self.data, q, v), copy=True)
+
+    def forward_dynamics(self, q: Any, v: Any, tau: Any) -> FloatArray:
+        """q̈ = M⁻¹(τ − C v − g) by Pinocchio's ABA, (nv,) [rad/s^2]."""
+        q, v = self.check_q(q), self.check_v(v)
+        tau = vector(tau, self.nv, "tau", "(nv,)")
+        return np.array(pin.aba(self.model, self.data, q, v, tau), copy=True)
+
+    def energy(self, q: Any, v: Any) -> float:
+        """Kinetic plus potential energy [J]."""
+        q, v = self.check_q(q), self.check_v(v)
+        ke = pin.computeKineticEnergy(self.model, self.data, q, v)
+        pe = pin.computePotentialEnergy(self.model, self.data, q)
+        return float(ke + pe)
+
+    # ---------------------------------------------------------------- task kinematics
+    def task_position(self, q: Any) -> FloatArray:
+        """y(q): the end-effector frame origin on ``task_axes``, (task_dim,) [m]."""
+        q = self.check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        pl = pin.updateFramePlacement(self.model, self.data, self.ee_frame_id)
+        return np.array(pl.translation[self._axes], copy=True)
+
+    def task_jacobian(self, q: Any) -> FloatArray:
+        """J(q) = ∂y/∂q mapping v to ẏ, (task_dim, nv) [m/rad]; (29) for the paper arm."""
+        q = self.check_q(q)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.ee_frame_id, _LWA)
+        return np.array(J[self._axes, :], copy=True)
+
+    def task_jacobian_dot(self, q: Any, v: Any) -> FloatArray:
+        """J̇(q, v) = d/dt J(q(t)) along q̇ = v, (task_dim, nv) [m/(rad s)]."""
+        q, v = self.check_q(q), self.check_v(v)
+        return self.kinematics(q, v)[2]
+
+    def kinematics(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(y, J, J̇) in one Pinocchio pass; q, v unchecked (the hot path)."""
+        model, data, fid = self.model, self.data, self.ee_frame_id
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        pl = pin.updateFramePlacement(model, data, fid)
+        J = pin.getFrameJacobian(model, data, fid, _LWA)
+        dJ = pin.getFrameJacobianTimeVariation(model, data, fid, _LWA)
+        ax = self._axes
+        return pl.translation[ax], J[ax, :], dJ[ax, :]
+
+    def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(y, J) in one Pinocchio pass; q unchecked (the hot path)."""
+        model, data, fid = self.model, self.data, self.ee_frame_id
+        J = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+        return data.oMf[fid].translation[self._axes], J[self._axes, :]
+
+    # ---------------------------------------------------------------- configuration helpers
+    def neutral(self) -> FloatArray:
+        """Pinocchio's neutral configuration, (nq,)."""
+        return np.array(pin.neutral(self.model))
+
+    def configuration(self, angles: Any) -> FloatArray:
+        """q (nq,) from joint angles/displacements (nv,) [rad or m], for any joint type."""
+        a = vector(angles, self.nv, "angles", "(nv,) joint angles")
+        return np.array(pin.integrate(self.model, pin.neutral(self.model), a))
+
+    def integrate(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """q ⊕ dq on the configuration manifold (``pinocchio.integrate``)."""
+        return np.array(pin.integrate(self.model, q, dq))
+
+    def difference(self, q0: FloatArray, q1: FloatArray) -> FloatArray:
+        """q1 ⊖ q0 in the tangent space (``pinocchio.difference``), (nv,)."""
+        return np.array(pin.difference(self.model, q0, q1))
+
+    def random_configuration(self, rng: np.random.Generator, margin: float = 0.0) -> FloatArray:
+        """A seeded random q within the joint limits (±π where unbounded), shrunk by ``margin`` [rad]."""
+        lo = np.where(np.isfinite(self.model.lowerPositionLimit), self.model.lowerPositionLimit, -np.pi)
+        hi = np.where(np.isfinite(self.model.upperPositionLimit), self.model.upperPositionLimit, np.pi)
+        lo = np.maximum(lo, -np.pi)
+        hi = np.minimum(hi, np.pi)
+        angles = np.empty(self.nv)
+        k = 0
+        for j in range(1, self.model.njoints):
+            jm = self.model.joints[j]
+            for i in range(jm.nv):
+                if jm.nq == jm.nv:
+                    a, b = lo[jm.idx_q + i] + margin, hi[jm.idx_q + i] - margin
+                else:
+                    a, b = -np.pi + margin, np.pi - margin
+                angles[k] = rng.uniform(a, b)
+                k += 1
+        return self.configuration(angles)
+
+    # ---------------------------------------------------------------- variants (plants)
+    def copy(self) -> Robot:
+        """An independent copy (own model and data)."""
+        return pickle.loads(pickle.dumps(self))
+
+    def with_payload(self, mass: float, com: Any = (0.0, 0.0, 0.0), inertia: Any = None) -> Robot:
+        """A copy carrying an extra point (or rigid) mass at the end-effector frame.
+
+        Args:
+            mass: payload mass [kg], > 0.
+            com: its centre of mass in the end-effector frame [m].
+            inertia: optional (3, 3) rotational inertia about the COM [kg m^2];
+                default: a point mass.
+        """
+        mass = positive_scalar(mass, "mass", "kg")
+        c = vector(com, 3, "com", "(3,) in the end-effector frame")
+        I3 = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
+        if I3.shape != (3, 3):
+            from .exceptions import ShapeError
+
+            raise ShapeError("inertia", (3, 3), I3.shape)
+        other = self.copy()
+        frame = other.model.frames[other.ee_frame_id]
+        payload = frame.placement.act(pin.Inertia(mass, c, I3))
+        other.model.inertias[frame.parentJoint] = other.model.inertias[frame.parentJoint] + payload
+        other.data = other.model.createData()
+        other.name = f"{self.name}+payload({mass:g} kg)"
+        return other
+
+    def with_scaled_masses(self, scale: Any) -> Robot:
+        """A copy whose link masses and inertias are multiplied by ``scale`` (scalar or per joint)."""
+        n = self.model.njoints - 1
+        s = (
+            np.broadcast_to(np.asarray(scale, dtype=float), (n,))
+            if np.ndim(scale) == 0
+            else vector(scale, n, "scale", "one factor per joint")
+        )
+        if np.any(s <= 0) or not np.all(np.isfinite(s)):
+            raise InputError(f"scale must be finite and > 0, got {np.asarray(scale).tolist()}", "scale")
+        other = self.copy()
+        for j in range(1, other.model.njoints):
+            I = other.model.inertias[j]
+            other.model.inertias[j] = pin.Inertia(I.mass * s[j - 1], I.lever, I.inertia * s[j - 1])
+        other.data = other.model.createData()
+        other.name = f"{self.name}*mass"
+        return other
+
+    # ---------------------------------------------------------------- plumbing
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle without ``data`` (rebuilt on load)."""
+        state = self.__dict__.copy()
+        state.pop("data")
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild ``data`` after unpickling."""
+        self.__dict__.update(state)
+        self.data = self.model.createData()
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> Robot:
+        """Deep copies go through pickling (Pinocchio objects are picklable)."""
+        return self.copy()
+
+    def __repr__(self) -> str:
+        """Name, dimensions, end-effector frame and task axes."""
+        return (
+            f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, ee_frame={self.ee_frame!r}, "
+            f"task_axes={self.task_axes!r})"
+        )
+
+
+def paper_arm() -> Robot:
+    """The paper's CICESE 2-DOF direct-drive arm (bundled URDF), task (y1, y2) = (x, z).
+
+    q = (q1, q2) [rad] from the downward vertical; y(45°, 90°) = (0.636, 0) m.
+    """
+    return Robot.from_urdf(bundled_urdf_path(), ee_frame="tip", task_axes="xz")
+
+
+__all__ = ["Robot", "bundled_urdf_path", "paper_arm"]
