@@ -1,0 +1,24 @@
+"""Velocity fields: joint-space ϑ(q) and task-space ν(y), one field per module."""
+
+from .base import JointField, TaskField
+from .implicit_curve_2d import ImplicitCurve2D, ellipse
+from .implicit_curve_3d import ImplicitCurve3D, circle_3d, ellipse_3d
+from .joint_point_attractor import JointPointAttractor
+from .paper_circle import PaperCircle
+from .task_point_attractor import TaskPointAttractor
+from .task_to_joint import TaskToJointField, task_to_joint
+
+__all__ = [
+    "ImplicitCurve2D",
+    "ImplicitCurve3D",
+    "JointField",
+    "JointPointAttractor",
+    "PaperCircle",
+    "TaskField",
+    "TaskPointAttractor",
+    "TaskToJointField",
+    "circle_3d",
+    "ellipse",
+    "ellipse_3d",
+    "task_to_joint",
+]

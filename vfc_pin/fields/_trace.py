@@ -1,0 +1,63 @@
+"""Tracing a closed implicit curve {y : F(y) = 0} for plots, overlays and metrics."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .._checks import FloatArray
+from ..exceptions import InputError
+
+# F(y) -> (values (k,), gradients (k, dim)); tangent(y) -> unit tangent (dim,)
+Constraint = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
+
+
+def project(F: Constraint, y: FloatArray, iters: int = 50, tol: float = 1e-13) -> FloatArray:
+    """Gauss-Newton projection of y onto F = 0 (minimum-norm steps)."""
+    y = np.array(y, dtype=float)
+    for _ in range(iters):
+        f, G = F(y)
+        if np.max(np.abs(f)) < tol:
+            break
+        y = y - G.T @ np.linalg.lstsq(G @ G.T, f, rcond=None)[0]
+    return y
+
+
+def trace_closed_curve(
+    F: Constraint,
+    tangent: Callable[[FloatArray], FloatArray],
+    start: FloatArray,
+    n: int,
+    ds: float,
+    max_length: float,
+) -> FloatArray:
+    """(n, dim) points evenly spaced in arc length along the closed curve through ``start``.
+
+    Steps of ``ds`` [m] along the unit tangent (midpoint rule), each projected
+    back onto the curve, until the walk returns to its start.
+    """
+    y0 = project(F, start)
+    f0, _ = F(y0)
+    if np.max(np.abs(f0)) > 1e-8:
+        raise InputError(f"start {np.asarray(start).tolist()} could not be projected onto the curve", "start")
+    pts = [y0]
+    y = y0
+    length = 0.0
+    closed = False
+    while length < max_length:
+        mid = y + 0.5 * ds * tangent(y)
+        y = project(F, y + ds * tangent(mid), iters=8)
+        length += ds
+        pts.append(y)
+        if length > 4 * ds and np.linalg.norm(y - y0) < 1.5 * ds:
+            closed = True
+            break
+    if not closed:
+        raise InputError(f"the curve through {y0.tolist()} did not close within {max_length} m", "start")
+    pts.append(y0)
+    P = np.asarray(pts)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+    si = np.linspace(0.0, s[-1], n, endpoint=False)
+    out = np.column_stack([np.interp(si, s, P[:, k]) for k in range(P.shape[1])])
+    return np.array([project(F, p, iters=4) for p in out])

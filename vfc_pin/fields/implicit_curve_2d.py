@@ -1,0 +1,236 @@
+"""A planar curve f(y) = 0 as an attracting limit cycle: field (28) generalised."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .._checks import FloatArray, positive_scalar, vector
+from ..exceptions import InputError
+from ._trace import trace_closed_curve
+from .base import TaskField
+
+_R = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90°: R∇f is tangent, counter-clockwise
+
+# Central differences: steps balance truncation and round-off (DESIGN: never silently wrong).
+_H_GRAD = 6e-6
+_H_HESS_FROM_GRAD = 6e-6
+_H_HESS_FROM_F = 1e-4
+
+
+def _scalar(val: Any, name: str) -> float:
+    a = np.asarray(val, dtype=float)
+    if a.shape != ():
+        raise InputError(f"{name} returned shape {a.shape}, expected a scalar ()", name)
+    x = float(a)
+    if not np.isfinite(x):
+        raise InputError(f"{name} returned a non-finite value {x}", name)
+    return x
+
+
+def _array(val: Any, shape: tuple[int, ...], name: str) -> FloatArray:
+    a = np.asarray(val, dtype=float)
+    if a.shape != shape:
+        raise InputError(f"{name} returned shape {a.shape}, expected {shape}", name)
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{name} returned non-finite values {a.tolist()}", name)
+    return a
+
+
+def shaping_terms(
+    f: float, g: FloatArray, H: FloatArray, k0: float, c0: float, mu: float, eps: float
+) -> tuple[float, FloatArray, float, FloatArray]:
+    """k, Dk, c, Dc of (28): k = k0/(|f| ‖∇f‖ + ε), c = c0 e^{-μ|f|}/‖∇f‖.
+
+    sign(0) = 0, so at f = 0 the kink terms of |f| vanish (DESIGN.md).
+    """
+    n = max(float(np.linalg.norm(g)), 1e-12)
+    a = abs(f)
+    s = float(np.sign(f))
+    dn = (H @ g) / n  # D‖∇f‖ = ∇fᵀH/‖∇f‖ (H symmetric)
+    k = k0 / (a * n + eps)
+    dk = -(k * k / k0) * (n * s * g + a * dn)
+    e = np.exp(-mu * a)
+    c = c0 * e / n
+    dc = c * (-mu * s * g - dn / n)
+    return k, dk, c, dc
+
+
+class ImplicitCurve2D(TaskField):
+    """Field (28) for any planar curve f(y) = 0 (ellipse, rounded square, any level set).
+
+    ν(y) = −k(y) f(y) ∇f(y) + c(y) R∇f(y), with
+    k(y) = k0 / (|f| ‖∇f‖ + ε) and c(y) = c0 exp(−μ|f|) / ‖∇f‖,
+    R the rotation by +90° (counter-clockwise travel) or −90° (``clockwise``).
+    On the curve the tangential speed is exactly c0 and the normal speed is
+    bounded by k0 everywhere. Units: with f in m², μ is in m⁻² and ε in m³ (28).
+
+    Derivatives: give ``grad`` (∇f, shape (2,)) and ``hess`` (∇²f, (2, 2)) for
+    exact results. Without them, central differences are used: ∇f with step
+    6e-6 (error ≈ 1e-10 relative to the scale of f), ∇²f from an analytic ∇f
+    with step 6e-6 (≈ 1e-10) or from f alone with step 1e-4 (≈ 1e-7).
+    Dν is only piecewise smooth: |f| has a kink at f = 0 (sign(0) = 0 there).
+    The field is singular where ∇f = 0 (the circle's centre): finite there,
+    not differentiable.
+
+    Args:
+        f: f(y) -> float, the curve is its zero set.
+        grad, hess: optional analytic derivatives.
+        k0: bound on the normal (approach) speed [m/s], > 0.
+        c0: tangential speed on the curve [m/s], > 0.
+        mu: decay of the circulation away from the curve [1/units of f], >= 0.
+        eps: regularisation of k [units of f · units of ∇f], > 0.
+        clockwise: travel direction.
+        start: a point on or near the curve, used to trace it for plots.
+    """
+
+    dim = 2
+
+    def __init__(
+        self,
+        f: Callable[[FloatArray], Any],
+        grad: Callable[[FloatArray], Any] | None = None,
+        hess: Callable[[FloatArray], Any] | None = None,
+        k0: float = 0.1,
+        c0: float = 0.1,
+        mu: float = 20.0,
+        eps: float = 0.005,
+        clockwise: bool = False,
+        start: Any = None,
+        name: str | None = None,
+    ) -> None:
+        """Check the constants and keep the user's functions."""
+        for fn, nm in ((f, "f"), (grad, "grad"), (hess, "hess")):
+            if fn is not None and not callable(fn):
+                raise InputError(f"{nm} must be callable, got {type(fn).__name__}", nm)
+        self.f = f
+        self.grad = grad
+        self.hess = hess
+        self.k0 = positive_scalar(k0, "k0", "m/s")
+        self.c0 = positive_scalar(c0, "c0", "m/s")
+        self.mu = positive_scalar(mu, "mu", allow_zero=True)
+        self.eps = positive_scalar(eps, "eps")
+        self.clockwise = bool(clockwise)
+        self.start = None if start is None else vector(start, 2, "start", "(2,) a point near the curve")
+        self.name = name
+        self._Rs = -_R if self.clockwise else _R
+
+    # ------------------------------------------------------------ f and derivatives
+    def _f(self, y: FloatArray) -> float:
+        return _scalar(self.f(y), "f")
+
+    def _grad(self, y: FloatArray) -> FloatArray:
+        if self.grad is not None:
+            return _array(self.grad(y), (2,), "grad")
+        h = _H_GRAD * max(1.0, float(np.max(np.abs(y))))
+        e = np.eye(2) * h
+        return np.array([(self._f(y + e[i]) - self._f(y - e[i])) / (2 * h) for i in range(2)])
+
+    def _hess(self, y: FloatArray) -> FloatArray:
+        if self.hess is not None:
+            H = _array(self.hess(y), (2, 2), "hess")
+            return 0.5 * (H + H.T)
+        scale = max(1.0, float(np.max(np.abs(y))))
+        if self.grad is not None:
+            h = _H_HESS_FROM_GRAD * scale
+            e = np.eye(2) * h
+            H = np.column_stack([(self._grad(y + e[i]) - self._grad(y - e[i])) / (2 * h) for i in range(2)])
+        else:
+            h = _H_HESS_FROM_F * scale
+            e = np.eye(2) * h
+            f0 = self._f(y)
+            H = np.empty((2, 2))
+            for i in range(2):
+                H[i, i] = (self._f(y + e[i]) - 2 * f0 + self._f(y - e[i])) / h**2
+            H[0, 1] = H[1, 0] = (
+                self._f(y + e[0] + e[1])
+                - self._f(y + e[0] - e[1])
+                - self._f(y - e[0] + e[1])
+                + self._f(y - e[0] - e[1])
+            ) / (4 * h**2)
+        return 0.5 * (H + H.T)
+
+    def level(self, y: Any) -> float:
+        """f(y), the curve's implicit function."""
+        return self._f(vector(y, 2, "y", "(2,) task position"))
+
+    # ------------------------------------------------------------ the field
+    def _velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        f = self._f(y)
+        g = self._grad(y)
+        H = self._hess(y)
+        k, dk, c, dc = shaping_terms(f, g, H, self.k0, self.c0, self.mu, self.eps)
+        Rg = self._Rs @ g
+        nu = -k * f * g + c * Rg
+        D = -f * np.outer(g, dk) - k * np.outer(g, g) - k * f * H + np.outer(Rg, dc) + c * (self._Rs @ H)
+        return nu, D
+
+    def _velocity(self, y: FloatArray) -> FloatArray:
+        f = self._f(y)
+        g = self._grad(y)
+        n = max(float(np.linalg.norm(g)), 1e-12)
+        k = self.k0 / (abs(f) * n + self.eps)
+        c = self.c0 * np.exp(-self.mu * abs(f)) / n
+        return -k * f * g + c * (self._Rs @ g)
+
+    # ------------------------------------------------------------ geometry
+    def distance(self, y: Any) -> float:
+        """First-order distance |f| / ‖∇f‖ [m] (exact for a signed-distance f)."""
+        y = vector(y, 2, "y", "(2,) task position")
+        return abs(self._f(y)) / max(float(np.linalg.norm(self._grad(y))), 1e-12)
+
+    def _constraint(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return np.array([self._f(y)]), self._grad(y)[None, :]
+
+    def _tangent(self, y: FloatArray) -> FloatArray:
+        t = self._Rs @ self._grad(y)
+        return t / max(float(np.linalg.norm(t)), 1e-300)
+
+    def curve_points(
+        self, n: int = 200, start: Any = None, ds: float = 1e-3, max_length: float = 100.0
+    ) -> FloatArray:
+        """(n, 2) points along the closed curve through ``start`` (default: the constructor's)."""
+        s = self.start if start is None else vector(start, 2, "start", "(2,)")
+        if s is None:
+            raise InputError("curve_points needs a start point near the curve (give start=...)", "start")
+        return trace_closed_curve(self._constraint, self._tangent, s, int(n), ds, max_length)
+
+    def __repr__(self) -> str:
+        """The curve and its constants."""
+        nm = self.name or getattr(self.f, "__name__", "f")
+        return (
+            f"{type(self).__name__}(f={nm}, k0={self.k0:g}, c0={self.c0:g}, mu={self.mu:g}, "
+            f"eps={self.eps:g}, clockwise={self.clockwise})"
+        )
+
+
+def ellipse(
+    center: Any = (0.0, 0.0), semi_axes: Any = (0.2, 0.1), angle: float = 0.0, **kw: Any
+) -> ImplicitCurve2D:
+    """An ellipse (analytic f, ∇f, ∇²f): f = (u/a)² + (w/b)² − 1 in the rotated frame.
+
+    Here f is dimensionless, so μ is dimensionless and ε is in 1/m.
+    """
+    c = vector(center, 2, "center", "(2,)")
+    ab = vector(semi_axes, 2, "semi_axes", "(2,)")
+    for v, nm in ((ab[0], "semi_axes[0]"), (ab[1], "semi_axes[1]")):
+        positive_scalar(v, nm, "m")
+    ca, sa = np.cos(angle), np.sin(angle)
+    Q = np.array([[ca, sa], [-sa, ca]])  # world -> ellipse frame
+    W = Q.T @ np.diag(1.0 / ab**2) @ Q  # f = (y−c)ᵀ W (y−c) − 1
+
+    def f(y: FloatArray) -> float:
+        d = y - c
+        return float(d @ W @ d - 1.0)
+
+    def grad(y: FloatArray) -> FloatArray:
+        return 2.0 * W @ (y - c)
+
+    def hess(y: FloatArray) -> FloatArray:
+        return 2.0 * W
+
+    kw.setdefault("start", c + Q.T @ np.array([ab[0], 0.0]))
+    kw.setdefault("name", f"ellipse(center={c.tolist()}, semi_axes={ab.tolist()}, angle={angle:g})")
+    return ImplicitCurve2D(f, grad, hess, **kw)

@@ -1,0 +1,172 @@
+"""Mapping a task-space field ν(y) to a joint-space field ϑ(q), with exact β."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._checks import FloatArray, positive_scalar
+from ..exceptions import InputError
+from .base import JointField, TaskField, check_dim
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+
+class TaskToJointField(JointField):
+    """ϑ(q) = J(q)⁺ ν(y(q)) + N(q) ϑ_N(q), with its analytic rate β = Dϑ(q)·v.
+
+    Square task Jacobian and ``damping = 0``: J⁺ = J⁻¹, as in Sec. VI
+    (ϑ = J⁻¹ν); differentiating J ϑ = ν gives β = J⁻¹(Dν J v − J̇ ϑ), with J̇
+    from Pinocchio (``computeJointJacobiansTimeVariation``), so no finite
+    differences. If J is singular to working precision (σ_min < ``sigma_min``)
+    the mapping switches to damped least squares with ``singular_damping``
+    and :meth:`near_singular` reports it: never NaN.
+
+    Otherwise (redundant arm, or ``damping`` > 0): J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ and
+    N = I − J⁺J, the null-space projector for the optional joint field ϑ_N
+    (e.g. a posture attractor). β then adds the exact derivative of J⁺:
+    d(J⁺) = J̇ᵀA⁻¹ − JᵀA⁻¹(J̇Jᵀ + JJ̇ᵀ)A⁻¹ with A = JJᵀ + λ²I, and
+    Ṅ = −(J̇⁺J + J⁺J̇). With λ > 0, J ϑ = ν holds up to the damping error
+    λ²(JJᵀ + λ²I)⁻¹ν.
+    """
+
+    def __init__(
+        self,
+        field: TaskField,
+        robot: Robot,
+        damping: float | None = None,
+        nullspace: JointField | None = None,
+        sigma_min: float = 1e-6,
+        singular_damping: float = 1e-3,
+    ) -> None:
+        """See :func:`task_to_joint`."""
+        if not isinstance(field, TaskField):
+            raise InputError(f"field must be a TaskField, got {type(field).__name__}", "field")
+        check_dim(field, robot)
+        self.field = field
+        self.robot = robot
+        self._arm = robot  # typed alias: never None here
+        self.nq, self.nv = robot.nq, robot.nv
+        m = robot.task_dim
+        if m > robot.nv:
+            raise InputError(
+                f"the task has dimension {m} but the robot has only nv = {robot.nv} joints", "field"
+            )
+        self.square = m == robot.nv
+        if damping is None:
+            damping = 0.0 if self.square else 1e-3
+        self.damping = positive_scalar(damping, "damping", "m", allow_zero=True)
+        if not self.square and self.damping == 0.0:
+            raise InputError("damping must be > 0 for a redundant arm (task_dim < nv)", "damping")
+        if nullspace is not None:
+            if not isinstance(nullspace, JointField):
+                raise InputError(
+                    f"nullspace must be a JointField, got {type(nullspace).__name__}", "nullspace"
+                )
+            if (nullspace.nq, nullspace.nv) != (robot.nq, robot.nv):
+                raise InputError(
+                    f"nullspace field has (nq, nv) = ({nullspace.nq}, {nullspace.nv}), "
+                    f"expected ({robot.nq}, {robot.nv})",
+                    "nullspace",
+                )
+            if self.square:
+                raise InputError(
+                    "nullspace needs a redundant arm (task_dim < nv); this one is square", "nullspace"
+                )
+        self.nullspace = nullspace
+        self.sigma_min = positive_scalar(sigma_min, "sigma_min")
+        self.singular_damping = positive_scalar(singular_damping, "singular_damping", "m")
+        self.last_singular = False
+        self._I = np.eye(robot.nv)
+        self._Im = np.eye(m)
+
+    def task_field(self) -> TaskField:
+        """The task field ν."""
+        return self.field
+
+    def _lam(self, J: FloatArray) -> float:
+        if self.damping > 0.0:
+            self.last_singular = False
+            return self.damping
+        sv = np.linalg.svd(J, compute_uv=False)
+        self.last_singular = bool(sv[-1] < self.sigma_min)
+        return self.singular_damping if self.last_singular else 0.0
+
+    def _velocity(self, q: FloatArray) -> FloatArray:
+        y, J = self._arm.position_and_jacobian(q)
+        nu = self.field._velocity(y)
+        lam = self._lam(J)
+        if lam == 0.0:
+            return np.asarray(np.linalg.solve(J, nu), dtype=float)
+        u = np.linalg.solve(J @ J.T + lam * lam * self._Im, nu)
+        theta = J.T @ u
+        if self.nullspace is not None:
+            tn = self.nullspace._velocity(q)
+            theta = theta + tn - J.T @ np.linalg.solve(J @ J.T + lam * lam * self._Im, J @ tn)
+        return theta
+
+    def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(ϑ, β) in one Pinocchio pass (y, J, J̇), inputs unchecked."""
+        y, J, Jd = self._arm.kinematics(q, v)
+        nu, Dnu = self.field._velocity_and_jacobian(y)
+        dnu = Dnu @ (J @ v)
+        lam = self._lam(J)
+        if lam == 0.0:
+            Jinv = np.linalg.inv(J)
+            theta = Jinv @ nu
+            return theta, Jinv @ (dnu - Jd @ theta)
+        Ainv = np.linalg.inv(J @ J.T + lam * lam * self._Im)
+        Jp = J.T @ Ainv  # J⁺
+        Ad = Jd @ J.T + J @ Jd.T
+        Jpd = Jd.T @ Ainv - Jp @ Ad @ Ainv  # d(J⁺)/dt
+        theta = Jp @ nu
+        beta = Jpd @ nu + Jp @ dnu
+        if self.nullspace is not None:
+            tn, bn = self.nullspace.velocity_and_rate(q, v)
+            N = self._I - Jp @ J
+            Nd = -(Jpd @ J + Jp @ Jd)
+            theta = theta + N @ tn
+            beta = beta + Nd @ tn + N @ bn
+        return theta, beta
+
+    def _velocity_rate(self, q: FloatArray, v: FloatArray) -> FloatArray:
+        return self.velocity_and_rate(q, v)[1]
+
+    def near_singular(self, q: Any) -> bool:
+        """Whether J(q) is singular enough that the square mapping is damped at q."""
+        J = self._arm.task_jacobian(q)
+        return bool(np.linalg.svd(J, compute_uv=False)[-1] < self.sigma_min)
+
+    def manipulability(self, q: Any) -> float:
+        """Smallest singular value of J(q) [m/rad]: how far from a kinematic singularity."""
+        return float(np.linalg.svd(self._arm.task_jacobian(q), compute_uv=False)[-1])
+
+    def __repr__(self) -> str:
+        """Field, robot, damping and null-space field."""
+        return (
+            f"TaskToJointField({self.field!r}, robot={self._arm.name!r}, damping={self.damping:g}, "
+            f"nullspace={self.nullspace!r})"
+        )
+
+
+def task_to_joint(
+    field: TaskField,
+    robot: Robot,
+    damping: float | None = None,
+    nullspace: JointField | None = None,
+    **kw: Any,
+) -> TaskToJointField:
+    """Map a task field ν(y) to the joint field ϑ(q) = J⁺ν + Nϑ_N of the robot.
+
+    Args:
+        field: the task-space field; its ``dim`` must equal ``robot.task_dim``.
+        robot: the Robot whose y(q), J(q), J̇(q, v) are used.
+        damping: λ [m] of damped least squares; default 0 (exact inverse, as in
+            the paper) for a square Jacobian, 1e-3 for a redundant arm.
+        nullspace: optional joint field projected into the null space of J
+            (redundant arms only), e.g. ``JointPointAttractor(q_rest, 1.0, robot)``.
+        **kw: ``sigma_min`` and ``singular_damping`` of the square case.
+    """
+    return TaskToJointField(field, robot, damping=damping, nullspace=nullspace, **kw)
