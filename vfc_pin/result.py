@@ -171,7 +171,7 @@ class SimulationResult:
             raise InputError(f"path: no result file at {str(path)!r}", "path")
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["__meta__"]))
-            arrays = {k: np.array(z[k]) for k in cls._ARRAYS}
+            arrays: dict[str, Any] = {k: np.array(z[k]) for k in cls._ARRAYS}
             internals = {
                 k[len("internal__") :]: np.array(z[k]) for k in z.files if k.startswith("internal__")
             }
