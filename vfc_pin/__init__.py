@@ -5,10 +5,19 @@ inverse-dynamics VFC (4) and the robust PI/observer VFC (11)–(12), a closed-lo
 simulator with a realistic plant, and the paper's experiment.
 """
 
-from . import exceptions, fields
+from . import exceptions, fields, tuning
 from .exceptions import VfcError
 from .robot import Robot, bundled_urdf_path, paper_arm
 
 __version__ = "0.1.0"
 
-__all__ = ["Robot", "VfcError", "bundled_urdf_path", "exceptions", "fields", "paper_arm", "__version__"]
+__all__ = [
+    "Robot",
+    "VfcError",
+    "bundled_urdf_path",
+    "exceptions",
+    "fields",
+    "paper_arm",
+    "tuning",
+    "__version__",
+]
