@@ -5,14 +5,19 @@ inverse-dynamics VFC (4) and the robust PI/observer VFC (11)–(12), a closed-lo
 simulator with a realistic plant, and the paper's experiment.
 """
 
-from . import exceptions, fields, tuning
+from . import control, exceptions, fields, tuning
 from .exceptions import VfcError
+from .result import SimulationResult
 from .robot import Robot, bundled_urdf_path, paper_arm
+from .simulate import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "control",
     "Robot",
+    "SimulationResult",
+    "simulate",
     "VfcError",
     "bundled_urdf_path",
     "exceptions",

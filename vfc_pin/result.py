@@ -93,18 +93,15 @@ class SimulationResult:
         """(N, nv) mask of samples where the command exceeded the plant's limits."""
         return np.asarray(np.abs(self.tau_command) > self.torque_limits * (1 + 1e-12))
 
-    def time_to_reach(self, tol: float = 1e-3) -> float:
-        """First time [s] after which the distance stays below ``tol`` [m] (NaN if never)."""
+    def time_to_reach(self, tol: float = 2e-3) -> float:
+        """First time [s] the distance to the curve (or point) falls below ``tol`` [m]; NaN if never."""
         d = self.distance
         if len(self) == 0 or not np.all(np.isfinite(d)):
             return float("nan")
-        above = np.nonzero(d >= tol)[0]
-        if len(above) == 0:
-            return float(self.t[0])
-        k = above[-1] + 1
-        return float(self.t[k]) if k < len(self) else float("nan")
+        below = np.nonzero(d < tol)[0]
+        return float(self.t[below[0]]) if len(below) else float("nan")
 
-    def summary(self, transient: float = 5.0, reach_tol: float = 1e-3) -> dict[str, Any]:
+    def summary(self, transient: float = 5.0, reach_tol: float = 2e-3) -> dict[str, Any]:
         """Metrics of the run.
 
         Args:

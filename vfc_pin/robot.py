@@ -37,6 +37,8 @@ from .exceptions import (
 )
 
 _AXES = {"x": 0, "y": 1, "z": 2}
+#: default width v_s [rad/s] of the smooth Coulomb model F_c tanh(v / v_s)
+COULOMB_WIDTH = 0.02
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -351,6 +353,15 @@ class Robot:
         q, v = self.check_q(q), self.check_v(v)
         tau = vector(tau, self.nv, "tau", "(nv,)")
         return np.array(pin.aba(self.model, self.data, q, v, tau), copy=True)
+
+    def friction_torque(self, v: Any, coulomb_width: float = COULOMB_WIDTH) -> FloatArray:
+        """Joint friction τ_f = F_v v + F_c tanh(v / v_s) from the URDF, (nv,) [N m].
+
+        A smooth Coulomb model: 76 % of F_c at |v| = v_s, 96 % at 2 v_s.
+        """
+        v = self.check_v(v)
+        vs = positive_scalar(coulomb_width, "coulomb_width", "rad/s")
+        return np.asarray(self.viscous_friction * v + self.coulomb_friction * np.tanh(v / vs), dtype=float)
 
     def energy(self, q: Any, v: Any) -> float:
         """Kinetic plus potential energy [J]."""

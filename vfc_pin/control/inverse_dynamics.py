@@ -1,0 +1,77 @@
+"""The exact inverse-dynamics VFC (4)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import FloatArray, gain_matrix, positive_scalar
+from ..exceptions import InputError
+from ..fields.base import JointField
+from ..robot import COULOMB_WIDTH
+from .base import Controller
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+
+class InverseDynamicsVFC(Controller):
+    """Implements (4): τ = φ(q, e_r) + M(q)[β(q, e_r) + K_r e_r], the exact VFC.
+
+    φ = g(q) + C(q, v) v (since ϑ(q) − e_r = v), β = Dϑ(q)·v, so the whole law
+    is one call of Pinocchio's RNEA: τ = RNEA(q, v, β + K_r e_r). On an exact
+    plant it gives ė_r = −K_r e_r (5): exponential convergence at rate K_r.
+    The paper's model (1) has no friction; on a plant with friction the law
+    is exact only if it also cancels it (``friction=True`` adds the robot's
+    τ_f(v) = F_v v + F_c tanh(v / v_s), the simulator's friction model).
+
+    Args:
+        field: the joint-space field ϑ.
+        robot: the model used (exact if it is the plant).
+        Kr: K_r [1/s], scalar, (nv,) or (nv, nv) positive definite.
+        sample_time: T_s [s] (informational; the law is static).
+        torque_limits: optional (nv,) saturation [N m].
+        friction: also cancel the robot's URDF friction.
+        coulomb_width: v_s [rad/s] of the smooth Coulomb model.
+    """
+
+    def __init__(
+        self,
+        field: JointField,
+        robot: Robot,
+        Kr: Any = 6.6,
+        sample_time: float | None = None,
+        torque_limits: Any = None,
+        friction: bool = False,
+        coulomb_width: float = COULOMB_WIDTH,
+    ) -> None:
+        """Check the robot against the field and the gain."""
+        super().__init__(field, sample_time, torque_limits)
+        if (robot.nq, robot.nv) != (self.nq, self.nv):
+            raise InputError(
+                f"robot has (nq, nv) = ({robot.nq}, {robot.nv}) but the field expects ({self.nq}, {self.nv})",
+                "robot",
+            )
+        self.robot = robot
+        self.Kr = gain_matrix(Kr, self.nv, "Kr")
+        self.friction = bool(friction)
+        self.coulomb_width = positive_scalar(coulomb_width, "coulomb_width", "rad/s")
+
+    def _reset(self, q: FloatArray, v: FloatArray) -> None:
+        pass
+
+    def _step(self, q: FloatArray, v: FloatArray) -> FloatArray:
+        theta, beta = self.field.velocity_and_rate(q, v)
+        e_r = theta - v
+        self.desired_velocity, self.beta, self.e_r = theta, beta, e_r
+        tau = pin.rnea(self.robot.model, self.robot.data, q, v, beta + self.Kr @ e_r).copy()
+        if self.friction:
+            r = self.robot
+            tau += r.viscous_friction * v + r.coulomb_friction * np.tanh(v / self.coulomb_width)
+        return self._saturate(tau)
+
+    def __repr__(self) -> str:
+        """Gains and field."""
+        return f"InverseDynamicsVFC(Kr={self.Kr.diagonal().tolist()}, field={self.field!r})"
