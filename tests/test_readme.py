@@ -1,0 +1,28 @@
+"""The README stays true: its Python examples run, and CI runs its test command."""
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def _blocks(lang):
+    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+
+
+def test_python_examples_run(capsys):
+    ns: dict = {}
+    for code in _blocks("python"):
+        exec(compile(code, "README.md", "exec"), ns)
+    out = capsys.readouterr().out
+    assert "reached the circle at t =" in out
+    assert ns["s"]["max_distance"] < 0.02 and ns["panda"].nv == 7
+
+
+def test_two_commands_and_ci_runs_the_test_command():
+    section = README.split("## Two commands", 1)[1].split("\n## ", 1)[0]
+    cmds = [b.strip() for b in re.findall(r"```bash\n(.*?)```", section, flags=re.S)]
+    assert len(cmds) == 2
+    assert "vfc-pin paper" in cmds[0]
+    assert cmds[1] in (ROOT / ".ci" / "run").read_text()
