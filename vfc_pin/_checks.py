@@ -63,7 +63,7 @@ def gain_matrix(x: Any, n: int, name: str, symmetric_pd: bool = True) -> FloatAr
     """
     a = np.asarray(x, dtype=float)
     if a.ndim == 0:
-        a = float(a) * np.eye(n)
+        a = np.diag(np.full(n, float(a)))  # not s * eye: inf * 0 would warn
     elif a.ndim == 1:
         if a.shape != (n,):
             raise ShapeError(name, (n,), a.shape, "one gain per coordinate")

@@ -242,7 +242,9 @@ def ellipse_3d(
 
     kw.setdefault("start", c + ab[0] * u)
     kw.setdefault(
-        "name", f"ellipse_3d(center={c.tolist()}, semi_axes={ab.tolist()}, normal={np.round(n, 6).tolist()})"
+        "name",
+        f"ellipse_3d(center={c.tolist()}, semi_axes={ab.tolist()}, normal={np.round(n, 6).tolist()}, "
+        f"angle={angle:g})",
     )
     return ImplicitCurve3D(
         cylinder, plane,

@@ -1,0 +1,111 @@
+"""Speed of the joint-space fields ϑ(q), β = Dϑ(q)·v against the bare Pinocchio calls they need.
+
+Run: ``python benchmarks/bench_fields.py``. Each figure is the minimum over repeats of
+``timeit`` (the least-disturbed run); ratios divide by Pinocchio baselines timed in the
+same run, so they are comparable across (noisy) machines.
+
+Baselines:
+  pin(rate)  computeJointJacobiansTimeVariation + updateFramePlacement + getFrameJacobian
+             + getFrameJacobianTimeVariation: y, J, J̇, what ``velocity_and_rate`` needs.
+  pin(vel)   computeFrameJacobian: y, J, what ``velocity`` needs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import timeit
+
+import numpy as np
+import pinocchio as pin
+
+import vfc_pin as vfc
+from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def best(fn, repeat: int, target: float = 0.05) -> float:
+    """Minimum time per call [s] over ``repeat`` runs of about ``target`` seconds each."""
+    t = timeit.Timer(fn)
+    n, _ = t.autorange()
+    n = max(1, int(n * target / 0.2))
+    return min(t.repeat(repeat=repeat, number=n)) / n
+
+
+def cases():
+    arm = vfc.paper_arm()
+    q_arm = np.deg2rad([45.0, 90.0])
+    v_arm = np.array([0.3, -0.4])
+    yield "paper arm, PaperCircle", arm, task_to_joint(PaperCircle(), arm), q_arm, v_arm
+
+    panda = vfc.Robot.from_example_robot_data(
+        "panda",
+        ee_frame="panda_hand",
+        task_axes="xyz",
+        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
+    )
+    q_rest = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    field = circle_3d(center=(0.45, 0.0, 0.45), radius=0.12, normal=(0.3, -0.2, 1.0))
+    jf = task_to_joint(field, panda, nullspace=JointPointAttractor(q_rest, 1.0, robot=panda))
+    q_p = q_rest + np.array([0.1, 0.2, -0.1, 0.3, 0.1, -0.2, 0.1])
+    v_p = np.linspace(-0.5, 0.5, 7)
+    yield "Panda, circle_3d + posture", panda, jf, q_p, v_p
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7, help="timeit repeats (the minimum is reported)")
+    args = ap.parse_args()
+    r = args.repeat
+
+    print(f"vfc_pin fields benchmark — pinocchio {pin.__version__}, numpy {np.__version__}, "
+          f"Python {platform.python_version()}, min of {r} repeats")  # fmt: skip
+    head = f"{'case':<28} {'call':<34} {'µs/call':>9} {'pin µs':>8} {'ratio':>7}"
+    print(head)
+    print("-" * len(head))
+    for name, robot, jf, q, v in cases():
+        model, data, fid = robot.model, robot.data, robot.ee_frame_id
+
+        def pin_rate(model=model, data=data, fid=fid, q=q, v=v):
+            pin.computeJointJacobiansTimeVariation(model, data, q, v)
+            pin.updateFramePlacement(model, data, fid)
+            pin.getFrameJacobian(model, data, fid, LWA)
+            pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+
+        def pin_vel(model=model, data=data, fid=fid, q=q):
+            pin.computeFrameJacobian(model, data, q, fid, LWA)
+
+        def hot(jf=jf, q=q, v=v):
+            jf.velocity_and_rate(q, v)
+
+        def public(jf=jf, q=q, v=v):
+            jf.velocity(q)
+            jf.velocity_rate(q, v)
+
+        y = robot.task_position(q)
+        field = jf.field
+
+        def task_field(field=field, y=y):
+            field._velocity_and_jacobian(y)
+
+        t_rate, t_vel = best(pin_rate, r), best(pin_vel, r)
+        t_hot, t_pub, t_field = best(hot, r), best(public, r), best(task_field, r)
+        us = 1e6
+        rows = [
+            ("pin(rate): the 4 calls", t_rate, t_rate),
+            ("pin(vel): computeFrameJacobian", t_vel, t_vel),
+            ("ν, Dν of the task field alone", t_field, t_rate),
+            ("velocity_and_rate(q, v)", t_hot, t_rate),
+            ("velocity(q) + velocity_rate(q, v)", t_pub, t_rate + t_vel),
+        ]
+        for label, t, base in rows:
+            print(f"{name:<28} {label:<34} {t * us:9.2f} {base * us:8.2f} {t / base:7.1f}")
+            name = ""  # the case's name on its first row only
+    print(
+        "ratio = µs/call ÷ pin µs (the Pinocchio calls that call needs: pin(rate), or pin(vel) + pin(rate))"
+    )
+
+
+if __name__ == "__main__":
+    main()
