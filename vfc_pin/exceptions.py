@@ -119,3 +119,7 @@ class OptionalDependencyError(VfcError, ImportError):
             f"install it with: pip install 'vfc_pin[{extra}]'"
         )
         self.package = package
+
+
+class ViewerError(VfcError, RuntimeError):
+    """The meshcat viewer could not be started or reached."""
