@@ -10,6 +10,7 @@ from .exceptions import VfcError
 from .result import SimulationResult
 from .robot import Robot, bundled_urdf_path, paper_arm
 from .simulate import simulate
+from .sweep import sweep
 
 __version__ = "0.1.0"
 
@@ -18,6 +19,7 @@ __all__ = [
     "Robot",
     "SimulationResult",
     "simulate",
+    "sweep",
     "VfcError",
     "bundled_urdf_path",
     "exceptions",
