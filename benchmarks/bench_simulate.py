@@ -1,0 +1,177 @@
+"""Speed of the closed-loop simulator as a real-time factor and against the bare Pinocchio calls.
+
+Run: ``python benchmarks/bench_simulate.py`` (``--quick`` for a 5 s smoke run).
+
+Cases:
+  paper   the paper's experiment: the CICESE arm, field (28), RobustVFC with
+          M̄ = diag(3.0, 0.2), K_r = 6.6, ξ = 0.025 s, T_s = 2.5 ms, 20 s; plant
+          with friction, torque limits, the paper's encoders, backward-difference
+          velocity.
+  panda   Panda (7 DOF, fingers locked), a 3-D circle (circle_3d) with a posture
+          null-space field, RobustVFC with φ̄ = g + C v from the model, T_s = 1 ms
+          (1 kHz), 20 s; friction, torque limits, backward-difference velocity.
+
+Figures (each the minimum over ``--repeat`` runs):
+  RTF        simulated time / wall time.
+  per sample wall time / number of samples.
+  bare       the Pinocchio calls one closed-loop sample needs, timed in the same run
+             with the same Python call overhead but nothing else: the controller's
+             kinematics pass (computeJointJacobiansTimeVariation, updateFramePlacement,
+             getFrameJacobian, getFrameJacobianTimeVariation), 4 ABA calls per RK4
+             step (the run's mean number of RK4 steps per sample), and the
+             recorder's computeFrameJacobian at the true state.
+  ratio      per sample / bare: how much the simulator costs over its Pinocchio floor.
+  controller the controller's ``step`` alone per sample (replayed on the run's
+             measured states), to show which part dominates.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import numpy as np
+import pinocchio as pin
+
+import vfc_pin as vfc
+from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def paper_case(duration: float):
+    arm = vfc.paper_arm()
+    jf = task_to_joint(PaperCircle(), arm)
+    ctrl = vfc.control.RobustVFC(
+        jf, Mbar=np.diag([3.0, 0.2]), Kr=6.6, xi=0.025, sample_time=0.0025, torque_limits=arm.torque_limits
+    )
+    opts = dict(
+        friction=True,
+        torque_limits=True,
+        encoder_counts=(1024000, 655360),
+        velocity="backward_difference",
+    )
+    return arm, ctrl, np.deg2rad([45.0, 90.0]), duration, opts
+
+
+def panda_case(duration: float):
+    panda = vfc.Robot.from_example_robot_data(
+        "panda",
+        ee_frame="panda_hand",
+        task_axes="xyz",
+        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
+    )
+    q_rest = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    field = circle_3d(center=(0.45, 0.0, 0.45), radius=0.12, normal=(0.3, -0.2, 1.0))
+    jf = task_to_joint(field, panda, nullspace=JointPointAttractor(q_rest, 1.0, robot=panda))
+    Mbar = vfc.tuning.suggest_mbar(panda).diagonal
+    ctrl = vfc.control.RobustVFC(
+        jf,
+        Mbar=Mbar,
+        Kr=6.6,
+        xi=0.2,
+        sample_time=0.001,
+        torque_limits=panda.torque_limits,
+        model_estimate=panda,
+    )
+    opts = dict(friction=True, torque_limits=True, velocity="backward_difference")
+    return panda, ctrl, q_rest, duration, opts
+
+
+def bare_per_sample(robot: vfc.Robot, q: np.ndarray, v: np.ndarray, rk4_per_sample: float, n: int) -> float:
+    """Seconds per sample of the Pinocchio calls alone (same Python call overhead)."""
+    model, data, fid = robot.model, robot.data, robot.ee_frame_id
+    tau = np.zeros(robot.nv)
+    n_aba = int(round(4 * rk4_per_sample * n))
+    aba, jtv, ufp, gfj, gfjtv, cfj = (
+        pin.aba,
+        pin.computeJointJacobiansTimeVariation,
+        pin.updateFramePlacement,
+        pin.getFrameJacobian,
+        pin.getFrameJacobianTimeVariation,
+        pin.computeFrameJacobian,
+    )
+    t0 = time.perf_counter()
+    for _ in range(n):
+        jtv(model, data, q, v)
+        ufp(model, data, fid)
+        gfj(model, data, fid, LWA)
+        gfjtv(model, data, fid, LWA)
+        cfj(model, data, q, fid, LWA)
+    for _ in range(n_aba):
+        aba(model, data, q, v, tau)
+    return (time.perf_counter() - t0) / n
+
+
+def controller_per_sample(ctrl, res: vfc.SimulationResult) -> float:
+    qm, vm = res.q_measured, res.v_measured
+    ctrl.reset(qm[0], vm[0])
+    step = ctrl._step
+    t0 = time.perf_counter()
+    for k in range(len(res)):
+        step(qm[k], vm[k])
+    return (time.perf_counter() - t0) / len(res)
+
+
+def run(name: str, case, repeat: int) -> dict:
+    robot, ctrl, q0, duration, opts = case
+    walls = []
+    res = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        res = vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, **opts)
+        walls.append(time.perf_counter() - t0)
+    assert res is not None and not res.diverged, res
+    n = len(res)
+    wall = min(walls)
+    rk4 = float(res.info.get("rk4_steps", res.info["substeps"] * (n - 1))) / max(n - 1, 1)
+    k = n // 2
+    bare = min(bare_per_sample(robot, res.q[k], res.v[k], rk4, n) for _ in range(repeat))
+    ctl = min(controller_per_sample(ctrl, res) for _ in range(repeat))
+    per = wall / n
+    return dict(
+        case=name,
+        nv=robot.nv,
+        Ts=res.sample_time,
+        duration=duration,
+        wall=wall,
+        rtf=duration / wall,
+        per_sample_us=per * 1e6,
+        rk4_per_sample=rk4,
+        bare_us=bare * 1e6,
+        ratio=per / bare,
+        controller_us=ctl * 1e6,
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3, help="runs per case (the minimum is reported)")
+    ap.add_argument("--quick", action="store_true", help="5 s of simulated time instead of 20 s")
+    ap.add_argument("--case", choices=("paper", "panda", "all"), default="all")
+    args = ap.parse_args()
+    duration = 5.0 if args.quick else 20.0
+    print(f"# {platform.python_implementation()} {platform.python_version()}, pinocchio {pin.__version__}, ")
+    print(f"# numpy {np.__version__}, {platform.machine()}, vfc_pin {vfc.__version__}")
+    hdr = (
+        f"{'case':6s} {'nv':>2s} {'T_s':>7s} {'sim s':>5s} {'wall s':>7s} {'RTF':>7s} {'us/sample':>9s} "
+        f"{'RK4/smp':>7s} {'bare us':>7s} {'ratio':>6s} {'ctrl us':>7s}"
+    )
+    print(hdr)
+    cases = []
+    if args.case in ("paper", "all"):
+        cases.append(("paper", paper_case(duration)))
+    if args.case in ("panda", "all"):
+        cases.append(("panda", panda_case(duration)))
+    for name, case in cases:
+        r = run(name, case, args.repeat)
+        print(
+            f"{r['case']:6s} {r['nv']:2d} {r['Ts']:7.4f} {r['duration']:5.1f} {r['wall']:7.3f} "
+            f"{r['rtf']:7.1f} {r['per_sample_us']:9.1f} {r['rk4_per_sample']:7.2f} {r['bare_us']:7.1f} "
+            f"{r['ratio']:6.2f} {r['controller_us']:7.1f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
