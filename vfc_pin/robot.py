@@ -150,6 +150,11 @@ class Robot:
         self.urdf_path = urdf_path
         self.package_dirs = list(package_dirs)
         self.task_axes, self._axes = _parse_task_axes(task_axes)
+        # A slice where possible: basic indexing returns views, cheaper on the hot path.
+        ax = self._axes
+        step = ax[1] - ax[0] if len(ax) > 1 else 1
+        regular = step > 0 and all(b - a == step for a, b in zip(ax, ax[1:], strict=False))
+        self._ax: slice | list[int] = slice(ax[0], ax[-1] + 1, step) if regular else ax
         self.task_dim = len(self._axes)
         self.nq = model.nq
         self.nv = model.nv
@@ -396,14 +401,14 @@ class Robot:
         pl = pin.updateFramePlacement(model, data, fid)
         J = pin.getFrameJacobian(model, data, fid, _LWA)
         dJ = pin.getFrameJacobianTimeVariation(model, data, fid, _LWA)
-        ax = self._axes
-        return pl.translation[ax], J[ax, :], dJ[ax, :]
+        ax = self._ax
+        return pl.translation[ax], J[ax], dJ[ax]
 
     def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(y, J) in one Pinocchio pass; q unchecked (the hot path)."""
         model, data, fid = self.model, self.data, self.ee_frame_id
         J = pin.computeFrameJacobian(model, data, q, fid, _LWA)
-        return data.oMf[fid].translation[self._axes], J[self._axes, :]
+        return data.oMf[fid].translation[self._ax], J[self._ax]
 
     # ---------------------------------------------------------------- configuration helpers
     def neutral(self) -> FloatArray:

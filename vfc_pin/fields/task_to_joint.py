@@ -20,9 +20,10 @@ class TaskToJointField(JointField):
     Square task Jacobian and ``damping = 0``: J⁺ = J⁻¹, as in Sec. VI
     (ϑ = J⁻¹ν); differentiating J ϑ = ν gives β = J⁻¹(Dν J v − J̇ ϑ), with J̇
     from Pinocchio (``computeJointJacobiansTimeVariation``), so no finite
-    differences. If J is singular to working precision (σ_min < ``sigma_min``)
-    the mapping switches to damped least squares with ``singular_damping``
-    and :meth:`near_singular` reports it: never NaN.
+    differences. Near a singularity (1/‖J⁻¹‖_F < ``sigma_min``, a cheap lower
+    bound of σ_min(J) within a factor √m) the mapping switches to damped least
+    squares with ``singular_damping`` and :meth:`near_singular` reports it:
+    never NaN.
 
     Otherwise (redundant arm, or ``damping`` > 0): J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ and
     N = I − J⁺J, the null-space projector for the optional joint field ϑ_N
@@ -86,20 +87,34 @@ class TaskToJointField(JointField):
         """The task field ν."""
         return self.field
 
-    def _lam(self, J: FloatArray) -> float:
-        if self.damping > 0.0:
-            self.last_singular = False
-            return self.damping
-        sv = np.linalg.svd(J, compute_uv=False)
-        self.last_singular = bool(sv[-1] < self.sigma_min)
-        return self.singular_damping if self.last_singular else 0.0
+    def _square_inverse(self, J: FloatArray) -> FloatArray | None:
+        """J⁻¹, or None (and ``last_singular``) when J is too close to singular."""
+        if J.shape == (2, 2):  # closed form: the planar arm's hot path
+            a, b, c, d = float(J[0, 0]), float(J[0, 1]), float(J[1, 0]), float(J[1, 1])
+            det = a * d - b * c
+            # ‖J⁻¹‖_F = ‖J‖_F / |det| for 2 x 2
+            self.last_singular = not ((a * a + b * b + c * c + d * d) * self.sigma_min**2 < det * det)
+            if self.last_singular:
+                return None
+            return np.array([[d / det, -b / det], [-c / det, a / det]])
+        try:
+            Jinv = np.linalg.inv(J)
+        except np.linalg.LinAlgError:
+            self.last_singular = True
+            return None
+        fro2 = float(np.einsum("ij,ij->", Jinv, Jinv))
+        self.last_singular = not (np.isfinite(fro2) and fro2 * self.sigma_min**2 < 1.0)
+        return None if self.last_singular else np.asarray(Jinv, dtype=float)
 
     def _velocity(self, q: FloatArray) -> FloatArray:
         y, J = self._arm.position_and_jacobian(q)
         nu = self.field._velocity(y)
-        lam = self._lam(J)
+        lam = self.damping
         if lam == 0.0:
-            return np.asarray(np.linalg.solve(J, nu), dtype=float)
+            Jinv = self._square_inverse(J)
+            if Jinv is not None:
+                return np.asarray(Jinv @ nu, dtype=float)
+            lam = self.singular_damping
         u = np.linalg.solve(J @ J.T + lam * lam * self._Im, nu)
         theta = J.T @ u
         if self.nullspace is not None:
@@ -112,11 +127,13 @@ class TaskToJointField(JointField):
         y, J, Jd = self._arm.kinematics(q, v)
         nu, Dnu = self.field._velocity_and_jacobian(y)
         dnu = Dnu @ (J @ v)
-        lam = self._lam(J)
+        lam = self.damping
         if lam == 0.0:
-            Jinv = np.linalg.inv(J)
-            theta = Jinv @ nu
-            return theta, Jinv @ (dnu - Jd @ theta)
+            Jinv = self._square_inverse(J)
+            if Jinv is not None:
+                theta = Jinv @ nu
+                return theta, Jinv @ (dnu - Jd @ theta)
+            lam = self.singular_damping
         Ainv = np.linalg.inv(J @ J.T + lam * lam * self._Im)
         Jp = J.T @ Ainv  # J⁺
         Ad = Jd @ J.T + J @ Jd.T
@@ -135,9 +152,11 @@ class TaskToJointField(JointField):
         return self.velocity_and_rate(q, v)[1]
 
     def near_singular(self, q: Any) -> bool:
-        """Whether J(q) is singular enough that the square mapping is damped at q."""
+        """Whether J(q) is singular enough that the square, undamped mapping is damped at q."""
         J = self._arm.task_jacobian(q)
-        return bool(np.linalg.svd(J, compute_uv=False)[-1] < self.sigma_min)
+        if not self.square or self.damping > 0.0:
+            return bool(np.linalg.svd(J, compute_uv=False)[-1] < self.sigma_min)
+        return self._square_inverse(J) is None
 
     def manipulability(self, q: Any) -> float:
         """Smallest singular value of J(q) [m/rad]: how far from a kinematic singularity."""
