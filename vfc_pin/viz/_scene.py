@@ -1,0 +1,501 @@
+"""Building the meshcat scene: the robot (pinocchio's ``MeshcatVisualizer``), overlays, camera, animation.
+
+Imports meshcat: only reached through the functions of :mod:`vfc_pin.viz`,
+after they checked that meshcat is installed.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
+from pinocchio.visualize import MeshcatVisualizer
+
+from .._checks import FloatArray
+from ..exceptions import InputError
+from ..fields.base import JointField, TaskField, check_dim
+from ..fields.joint_point_attractor import JointPointAttractor
+from ..fields.task_point_attractor import TaskPointAttractor
+from ..fields.task_to_joint import task_to_joint
+from . import _geometry as geo
+from .paths import (
+    ACTUAL_VELOCITY,
+    ARROWS,
+    CURVE,
+    DESIRED_VELOCITY,
+    ROBOT,
+    ROBOT_ROOT,
+    ROOT,
+    TRACE,
+)
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: Overlay colours (0xRRGGBB); override with ``colors={...}``.
+DEFAULT_COLORS: dict[str, int] = {
+    "curve": 0xFF00FF,  # magenta: the desired curve (or target point)
+    "trace": 0x00C040,  # green: the traced end-effector path
+    "arrows": 0x00A0A0,  # teal: the velocity field on a grid
+    "desired_velocity": 0xE01010,  # red: ẏ_d = J(q) ϑ(q) at the end effector
+    "actual_velocity": 0xFFD000,  # yellow: ẏ = J(q) q̇ at the end effector
+}
+#: Background gradient (top, bottom), RGB in [0, 1]: neutral slate, so that white,
+#: blue and orange robots and the overlays all stand out.
+BACKGROUND = ([0.62, 0.66, 0.70], [0.30, 0.32, 0.36])
+
+
+@dataclass(frozen=True)
+class Overlays:
+    """Which overlays to draw, and their sizes.
+
+    Attributes:
+        curve: the desired curve (the zero set of the task field), or the
+            target point of a point attractor.
+        trace: the traced end-effector path (replays only).
+        arrows: the task field ν on a grid around the curve: in the task plane
+            for a planar task, on the curve's best-fit plane (a slice) in 3-D.
+        velocities: at the end effector, the desired velocity J(q)ϑ(q) beside
+            the actual J(q)q̇.
+        grid: arrows per side of the grid.
+        velocity_scale: arrow length per speed [m per m/s]; default: the
+            largest speed is drawn as 15 % of the scene.
+        curve_samples: points along the curve.
+        colors: overrides of :data:`DEFAULT_COLORS`.
+    """
+
+    curve: bool = True
+    trace: bool = True
+    arrows: bool = True
+    velocities: bool = True
+    grid: int = 15
+    velocity_scale: float | None = None
+    curve_samples: int = 400
+    colors: dict[str, int] = field(default_factory=dict)
+
+    def color(self, name: str) -> int:
+        """The colour of overlay ``name``."""
+        return int(self.colors.get(name, DEFAULT_COLORS[name]))
+
+
+def split_field(fld: Any, robot: Robot) -> tuple[TaskField | None, JointField | None]:
+    """(task field, joint field) of a TaskField, a JointField or None, checked against the robot."""
+    if fld is None:
+        return None, None
+    if isinstance(fld, TaskField):
+        check_dim(fld, robot)
+        jf: JointField | None
+        try:
+            jf = task_to_joint(fld, robot)
+        except InputError:
+            jf = None  # e.g. a task larger than the arm: still drawable
+        return fld, jf
+    if isinstance(fld, JointField):
+        if (fld.nq, fld.nv) != (robot.nq, robot.nv):
+            raise InputError(
+                f"field is a joint field for (nq, nv) = ({fld.nq}, {fld.nv}), but the robot "
+                f"{robot.name!r} has ({robot.nq}, {robot.nv})",
+                "field",
+            )
+        tf = fld.task_field()
+        if tf is not None:
+            check_dim(tf, robot)
+        return tf, fld
+    raise InputError(f"field must be a TaskField, a JointField or None, got {type(fld).__name__}", "field")
+
+
+def stick_geometry(model: pin.Model) -> pin.GeometryModel:
+    """A stick figure (a sphere per joint, a cylinder per link) for robots without visuals."""
+    import coal
+
+    gm = pin.GeometryModel()
+    lengths = [float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(1, model.njoints)]
+    r = max(0.01, 0.06 * max(lengths + [0.1]))
+    for j in range(1, model.njoints):
+        sphere = pin.GeometryObject(f"joint_{model.names[j]}", j, pin.SE3.Identity(), coal.Sphere(1.5 * r))
+        sphere.meshColor = np.array([0.1, 0.1, 0.1, 1.0])
+        gm.addGeometryObject(sphere)
+        p = model.parents[j]
+        t = model.jointPlacements[j].translation
+        n = float(np.linalg.norm(t))
+        if n < 1e-6:
+            continue
+        R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), t / n).toRotationMatrix()
+        link = pin.GeometryObject(f"link_{model.names[j]}", p, pin.SE3(R, t / 2), coal.Cylinder(r, n))
+        link.meshColor = np.array([0.15, 0.35, 0.75, 1.0])
+        gm.addGeometryObject(link)
+    return gm
+
+
+class Scene:
+    """The robot and the overlays in one meshcat visualizer.
+
+    Args:
+        vis: a ``meshcat.Visualizer`` (live, or on a :class:`SceneRecorder`).
+        robot: the Robot to draw.
+        field: TaskField, JointField or None.
+        overlays: what to draw.
+    """
+
+    def __init__(self, vis: meshcat.Visualizer, robot: Robot, field: Any, overlays: Overlays) -> None:
+        """Load the robot's visuals into ``vis``."""
+        self.vis = vis
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.task_field, self.joint_field = split_field(field, robot)
+        self.overlays = overlays
+        visual = robot.visual_model
+        if visual is None or visual.ngeoms == 0:
+            visual = stick_geometry(robot.model)
+        self.viz = MeshcatVisualizer(robot.model, None, visual)
+        self.viz.initViewer(viewer=vis)
+        vis[ROOT].delete()
+        self.viz.loadViewerModel(rootNodeName=ROBOT_ROOT.split("/")[-1])
+        self.visual = visual
+        self.size = 1.0
+        self.fill = np.zeros(3)
+        self.velocity_scale = 1.0
+
+    # ------------------------------------------------------------ kinematics
+    def ee(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """World position (3,) and linear Jacobian (3, nv) of the end-effector frame."""
+        fid = self.robot.ee_frame_id
+        J = pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA)
+        return np.array(self.data.oMf[fid].translation), np.array(J[:3, :])
+
+    def points(self, q: FloatArray) -> FloatArray:
+        """Joint origins, geometry origins and the end effector at q, (k, 3) [m]."""
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateGeometryPlacements(self.model, self.data, self.visual, self.viz.visual_data)
+        pin.updateFramePlacement(self.model, self.data, self.robot.ee_frame_id)
+        pts = [self.data.oMi[j].translation for j in range(self.model.njoints)]
+        pts += [m.translation for m in self.viz.visual_data.oMg]
+        pts.append(self.data.oMf[self.robot.ee_frame_id].translation)
+        return np.array(pts)
+
+    def to_world(self, y: FloatArray) -> FloatArray:
+        """Task points (n, m) -> world points (n, 3), missing axes from ``self.fill``."""
+        return geo.task_to_world(y, self.robot._axes, self.fill)
+
+    def vec_to_world(self, v: FloatArray) -> FloatArray:
+        """Task vectors (n, m) -> world vectors (n, 3), zero on the missing axes."""
+        return geo.task_to_world(v, self.robot._axes, np.zeros(3))
+
+    # ------------------------------------------------------------ building
+    def build(
+        self,
+        q_show: FloatArray,
+        q_bounds: FloatArray,
+        ee_path: FloatArray | None,
+        speeds: FloatArray | None,
+        camera: Any = None,
+    ) -> None:
+        """Display q_show, draw the static overlays, frame the camera.
+
+        Args:
+            q_show: configuration shown before any animation.
+            q_bounds: (K, nq) configurations the view must contain.
+            ee_path: (n, 3) traced end-effector path [m], or None.
+            speeds: end-effector speeds [m/s] that the velocity arrows will show.
+            camera: direction from the scene towards the camera (world), or None.
+        """
+        ov = self.overlays
+        self.fill = self.ee(q_show)[0] if ee_path is None else np.asarray(ee_path[0], dtype=float)
+        robot_pts = np.vstack([self.points(q) for q in q_bounds])
+        lo, hi = robot_pts.min(axis=0), robot_pts.max(axis=0)
+        self.size = max(float(np.linalg.norm(hi - lo)), 0.2)
+        extra: list[FloatArray | None] = []
+        radius = max(0.0035 * self.size, 0.001)
+        if ov.curve:
+            extra.append(self._draw_curve(radius))
+        if ov.trace and ee_path is not None and len(ee_path) >= 2:
+            step = max(1, len(ee_path) // 3000)
+            pts = ee_path[::step]
+            try:
+                v, f = geo.tube_mesh(pts, 0.8 * radius, closed=False)
+            except ValueError:
+                pass  # the end effector did not move
+            else:
+                self._mesh(TRACE, v, f, ov.color("trace"))
+                extra.append(pts)
+        if ov.arrows:
+            extra.append(self._draw_arrows())
+        if ov.velocities:
+            sp = np.asarray(speeds if speeds is not None else [], dtype=float)
+            sp = sp[np.isfinite(sp)]
+            ref = float(np.percentile(sp, 95)) if sp.size else 0.0
+            if ov.velocity_scale is not None:
+                self.velocity_scale = float(ov.velocity_scale)
+            else:
+                self.velocity_scale = 0.15 * self.size / ref if ref > 1e-9 else 0.0
+            # The desired arrow is wider and translucent: where the two agree, the
+            # actual (yellow) one shows inside a red sleeve.
+            for path, name, wide in (
+                (DESIRED_VELOCITY, "desired_velocity", 1.8),
+                (ACTUAL_VELOCITY, "actual_velocity", 1.0),
+            ):
+                av, af = geo.arrow_mesh(width=wide)
+                mat = mg.MeshBasicMaterial(color=ov.color(name))
+                if wide > 1.0:
+                    mat = mg.MeshBasicMaterial(color=ov.color(name), transparent=True, opacity=0.55)
+                self.vis[path].set_object(mg.TriangularMeshGeometry(av, af), mat)
+                self.vis[path].set_transform(self._arrow_matrix(self.fill, np.zeros(3)))
+        self.viz.display(q_show)
+        pts = np.vstack([robot_pts] + [e for e in extra if e is not None and len(e)])
+        self._camera(pts, camera)
+
+    def _mesh(self, path: str, verts: FloatArray, faces: np.ndarray, color: int) -> None:
+        self.vis[path].set_object(mg.TriangularMeshGeometry(verts, faces), mg.MeshBasicMaterial(color=color))
+
+    def _draw_curve(self, radius: float) -> FloatArray | None:
+        tf, jf, ov = self.task_field, self.joint_field, self.overlays
+        color = ov.color("curve")
+        target: FloatArray | None = None
+        if tf is not None and tf.has_curve():
+            try:
+                y = np.asarray(tf.curve_points(ov.curve_samples), dtype=float)
+            except Exception as exc:  # tracing can fail far from the curve: the overlay is optional
+                warnings.warn(f"vfc_pin.viz: the curve overlay is left out: {exc}", stacklevel=3)
+                return None
+            pts = self.to_world(y)
+            v, f = geo.tube_mesh(pts, radius, closed=True)
+            self._mesh(CURVE, v, f, color)
+            return pts
+        if isinstance(tf, TaskPointAttractor):
+            target = self.to_world(tf.y_d)[0]
+        elif isinstance(jf, JointPointAttractor):
+            target = self.ee(jf.q_d)[0]
+        if target is None:
+            return None
+        self.vis[CURVE].set_object(mg.Sphere(3.0 * radius), mg.MeshBasicMaterial(color=color))
+        T = np.eye(4)
+        T[:3, 3] = target
+        self.vis[CURVE].set_transform(T)
+        return np.asarray(target)[None, :]
+
+    def _grid(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """Task-space grid points (n, m), their world points (n, 3) and the plane normal (3,)."""
+        tf, n = self.task_field, max(int(self.overlays.grid), 2)
+        assert tf is not None
+        m = tf.dim
+        if tf.has_curve():
+            try:
+                ref = np.asarray(tf.curve_points(min(self.overlays.curve_samples, 200)), dtype=float)
+            except Exception:
+                ref = np.asarray(self.fill[self.robot._axes])[None, :]
+        elif isinstance(tf, TaskPointAttractor):
+            ref = np.vstack([tf.y_d, self.fill[self.robot._axes]])
+        else:
+            ref = np.asarray(self.fill[self.robot._axes])[None, :]
+        if m == 2:
+            lo, hi = ref.min(axis=0), ref.max(axis=0)
+            c = 0.5 * (lo + hi)
+            half = np.maximum(0.5 * (hi - lo) * 1.4, 0.05)
+            half[:] = half.max()
+            a = np.linspace(c[0] - half[0], c[0] + half[0], n)
+            b = np.linspace(c[1] - half[1], c[1] + half[1], n)
+            A, B = np.meshgrid(a, b, indexing="ij")
+            y = np.column_stack([A.ravel(), B.ravel()])
+            missing = [i for i in range(3) if i not in self.robot._axes]
+            normal = np.zeros(3)
+            normal[missing[0]] = 1.0
+            return y, self.to_world(y), normal
+        if m == 3:
+            if len(ref) >= 3:
+                c, e1, e2, normal = geo.principal_plane(ref)
+                h1 = float(np.max(np.abs((ref - c) @ e1)))
+                h2 = float(np.max(np.abs((ref - c) @ e2)))
+            else:
+                c, e1, e2, normal = ref.mean(axis=0), np.eye(3)[0], np.eye(3)[1], np.eye(3)[2]
+                h1 = h2 = float(np.max(np.abs(ref - c))) if len(ref) > 1 else 0.0
+            h = max(1.4 * max(h1, h2), 0.05)
+            y = geo.plane_grid(c, e1, e2, h, h, n)
+            return y, y, normal
+        return None
+
+    def _draw_arrows(self) -> FloatArray | None:
+        tf = self.task_field
+        if tf is None:
+            return None
+        g = self._grid()
+        if g is None:
+            return None
+        y, starts, normal = g
+        nu = np.full(y.shape, np.nan)
+        for i, yi in enumerate(y):
+            try:
+                nu[i] = tf.velocity(yi)
+            except Exception:  # singular points (e.g. the circle's centre) are left out
+                continue
+        speed = np.linalg.norm(nu, axis=1)
+        ok = np.isfinite(speed)
+        if not ok.any():
+            return None
+        spacing = float(np.linalg.norm(starts[1] - starts[0])) if len(starts) > 1 else 0.05
+        ref = float(np.percentile(speed[ok], 95))
+        scale = 0.85 * spacing / ref if ref > 1e-12 else 0.0
+        vec = self.vec_to_world(nu) * scale
+        long = np.linalg.norm(vec, axis=1) > 0.85 * spacing
+        vec[long] *= (0.85 * spacing / np.linalg.norm(vec[long], axis=1))[:, None]
+        segs = geo.arrow_segments(starts[ok], vec[ok], normal)
+        if len(segs) == 0:
+            return None
+        pos = segs.reshape(-1, 3).T.astype(np.float32)
+        self.vis[ARROWS].set_object(
+            mg.LineSegments(mg.PointsGeometry(pos), mg.LineBasicMaterial(color=self.overlays.color("arrows")))
+        )
+        return np.asarray(starts)
+
+    def _arrow_matrix(self, origin: FloatArray, vector: FloatArray) -> FloatArray:
+        length = float(np.linalg.norm(vector)) * self.velocity_scale
+        if not np.isfinite(length) or length < 1e-6:
+            R, length = np.eye(3), 1e-6
+        else:
+            x, y, z, w = geo.rotation_to(vector)
+            R = pin.Quaternion(w, x, y, z).toRotationMatrix()
+        T = np.eye(4)
+        T[:3, :3] = R * length
+        T[:3, 3] = origin
+        return T
+
+    def _camera(self, pts: FloatArray, camera: Any) -> None:
+        if camera is None:
+            axes = self.robot._axes
+            if len(axes) == 2:
+                missing = next(i for i in range(3) if i not in axes)
+                camera = {0: (1.0, 0.0, 0.0), 1: (0.0, -1.0, 0.0), 2: (0.0, -0.05, 1.0)}[missing]
+            else:
+                camera = (1.0, 0.8, 0.6)
+        d = np.asarray(camera, dtype=float)
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-9:
+            raise InputError(f"camera must be a non-zero direction (3,), got {camera!r}", "camera")
+        c, offset = geo.camera_placement(pts, d, margin=1.4)
+        T = np.eye(4)
+        T[:3, 3] = -c
+        # Centre the scene on the orbit target (meshcat orbits about the world origin).
+        for p in (ROOT, "/Grid", "/Axes"):
+            self.vis[p].set_transform(T)
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", geo.meshcat_camera_position(offset)
+        )
+        self.vis["/Background"].set_property("top_color", BACKGROUND[0])
+        self.vis["/Background"].set_property("bottom_color", BACKGROUND[1])
+
+    # ------------------------------------------------------------ live updates
+    def display(self, q: FloatArray, v: FloatArray | None = None) -> None:
+        """Move the robot (and the velocity arrows) to q, with joint velocity v."""
+        self.viz.display(q)
+        if not self.overlays.velocities:
+            return
+        p, J = self.ee(q)
+        if self.joint_field is not None:
+            self.vis[DESIRED_VELOCITY].set_transform(self._arrow_matrix(p, J @ self.joint_field.velocity(q)))
+        vv = np.zeros(self.robot.nv) if v is None else v
+        self.vis[ACTUAL_VELOCITY].set_transform(self._arrow_matrix(p, J @ vv))
+
+    # ------------------------------------------------------------ animation
+    def animation(self, frames: Frames, fps: float) -> Animation:
+        """meshcat Animation of the robot and the velocity arrows over ``frames``."""
+        clips: dict[Any, AnimationClip] = {}
+        nf = len(frames.q)
+        keys = list(range(nf))
+        geoms = self.visual.geometryObjects
+        pos = np.empty((len(geoms), nf, 3))
+        quat = np.empty((len(geoms), nf, 4))
+        ee = np.empty((nf, 3))
+        vd = np.full((nf, 3), np.nan)
+        va = np.full((nf, 3), np.nan)
+        gdata = self.viz.visual_data
+        for k, q in enumerate(frames.q):
+            p, J = self.ee(q)
+            pin.updateGeometryPlacements(self.model, self.data, self.visual, gdata)
+            for i in range(len(geoms)):
+                M = gdata.oMg[i]
+                pos[i, k] = M.translation
+                quat[i, k] = pin.Quaternion(M.rotation).coeffs()  # x, y, z, w
+            ee[k] = p
+            if frames.theta is not None:
+                vd[k] = J @ frames.theta[k]
+            if frames.v is not None:
+                va[k] = J @ frames.v[k]
+        for i, g in enumerate(geoms):
+            path = self.vis[f"{ROBOT}/{g.name}"].path
+            clips[path] = _clip(keys, fps, position=pos[i], quaternion=quat[i])
+        if self.overlays.velocities:
+            for path, vec in ((DESIRED_VELOCITY, vd), (ACTUAL_VELOCITY, va)):
+                if np.all(np.isnan(vec)):
+                    continue
+                L = np.linalg.norm(vec, axis=1) * self.velocity_scale
+                bad = ~np.isfinite(L) | (L < 1e-6)
+                L[bad] = 1e-6
+                q4 = np.array(
+                    [[0.0, 0.0, 0.0, 1.0] if b else geo.rotation_to(x) for x, b in zip(vec, bad, strict=True)]
+                )
+                clips[self.vis[path].path] = _clip(
+                    keys, fps, position=ee, quaternion=q4, scale=np.repeat(L[:, None], 3, axis=1)
+                )
+        return Animation(clips=clips, default_framerate=fps)
+
+
+def _clip(keys: list[int], fps: float, **tracks: FloatArray) -> AnimationClip:
+    jstype = {"position": "vector3", "quaternion": "quaternion", "scale": "vector3"}
+    return AnimationClip(
+        tracks={
+            name: AnimationTrack(name, jstype[name], list(keys), np.asarray(val, dtype=float).tolist())
+            for name, val in tracks.items()
+        },
+        fps=fps,
+    )
+
+
+@dataclass
+class Frames:
+    """The result resampled at the animation's frame rate.
+
+    Attributes:
+        time: (F,) simulated time of each frame [s].
+        q: (F, nq) configurations.
+        v: (F, nv) joint velocities, or None.
+        theta: (F, nv) desired joint velocities ϑ(q), or None.
+    """
+
+    time: FloatArray
+    q: FloatArray
+    v: FloatArray | None
+    theta: FloatArray | None
+
+
+def resample(
+    model: pin.Model, t: FloatArray, q: FloatArray, v: Any, theta: Any, fps: float, speed: float
+) -> Frames:
+    """Frames at ``fps`` of playback, ``speed`` simulated seconds per second (1 = real time)."""
+    n = len(t)
+    duration = float(t[-1] - t[0])
+    nf = int(np.floor(duration / speed * fps + 1e-9)) + 1
+    s = t[0] + np.minimum(np.arange(nf) * speed / fps, duration)
+    if n == 1:
+        idx = np.zeros(nf, dtype=int)
+        alpha = np.zeros(nf)
+    else:
+        idx = np.clip(np.searchsorted(t, s, side="right") - 1, 0, n - 2)
+        dt = np.maximum(t[idx + 1] - t[idx], 1e-300)
+        alpha = np.clip((s - t[idx]) / dt, 0.0, 1.0)
+    j = np.minimum(idx + 1, n - 1)
+    qs = np.array([pin.interpolate(model, q[i], q[k], a) for i, k, a in zip(idx, j, alpha, strict=True)])
+
+    def lin(x: Any) -> FloatArray | None:
+        if x is None:
+            return None
+        x = np.asarray(x, dtype=float)
+        return np.asarray(x[idx] + alpha[:, None] * (x[j] - x[idx]))
+
+    return Frames(time=s, q=qs, v=lin(v), theta=lin(theta))
