@@ -5,7 +5,7 @@ inverse-dynamics VFC (4) and the robust PI/observer VFC (11)–(12), a closed-lo
 simulator with a realistic plant, and the paper's experiment.
 """
 
-from . import control, exceptions, fields, tuning
+from . import control, exceptions, fields, tuning, viz  # viz imports meshcat only when used
 from .exceptions import VfcError
 from .result import SimulationResult
 from .robot import Robot, bundled_urdf_path, paper_arm
@@ -26,5 +26,6 @@ __all__ = [
     "fields",
     "paper_arm",
     "tuning",
+    "viz",
     "__version__",
 ]
