@@ -1,0 +1,36 @@
+"""Packaging: the core imports without the heavy optional pieces; the wheel ships the URDF."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_core_import_is_light():
+    code = (
+        "import sys, vfc_pin\n"
+        "heavy = [m for m in ('matplotlib', 'meshcat', 'dask', 'distributed', 'scipy') if m in sys.modules]\n"
+        "print(','.join(heavy))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="/")
+    assert out.stdout.strip() == "", f"core import pulled in: {out.stdout.strip()}"
+
+
+def test_wheel_contains_bundled_urdf(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("vfc_pin-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "vfc_pin/urdf/cicese_2dof.urdf" in names
+    assert "vfc_pin/py.typed" in names
+    assert any(n.endswith("entry_points.txt") for n in names)
+
+
+def test_console_script_runs():
+    out = subprocess.run(["vfc-pin", "demo"], capture_output=True, text=True, check=True)
+    assert "g(q) = [28.49" in out.stdout
