@@ -141,6 +141,14 @@ def test_urdf_string_loads():
     np.testing.assert_allclose(r.task_position(np.deg2rad([45, 90])), [0.6364, 0.0], atol=1e-4)
 
 
+def test_urdf_file_with_encoding_declaration_loads(ur5):
+    # example-robot-data's UR5 file starts with <?xml version="1.0" encoding="utf-8"?>
+    r = vfc.Robot.from_urdf(ur5.urdf_path, ee_frame="tool0", task_axes="xyz")
+    assert r.nv == 6 and r.urdf_path == ur5.urdf_path
+    q = ur5.neutral()
+    np.testing.assert_allclose(r.task_position(q), ur5.task_position(q), atol=1e-12)
+
+
 CONTINUOUS = """<robot name="cont">
   <link name="base"/>
   <joint name="j1" type="continuous"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
