@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -10,7 +11,27 @@ import numpy as np
 from .._checks import FloatArray, positive_scalar, vector
 from ..exceptions import ControllerStateError, InputError
 from ..fields.base import JointField
-from .saturation import check_limits, saturate
+from .saturation import check_limits
+
+_F64 = np.dtype(np.float64)
+
+
+def _fast_vector(x: Any, n: int, name: str, meaning: str) -> FloatArray:
+    """``vector(x, n, name)`` with a cheap path for a finite float64 (n,) ndarray.
+
+    x·x is finite exactly when every entry is finite, unless it overflows
+    (|x| > 1e154); NaN, infinity and overflow all fall through to the full
+    check, which raises or accepts as :func:`vfc_pin._checks.vector` does.
+    """
+    if (
+        type(x) is np.ndarray
+        and x.dtype is _F64
+        and x.ndim == 1
+        and x.shape[0] == n
+        and math.isfinite(x.dot(x))
+    ):
+        return x
+    return vector(x, n, name, meaning)
 
 
 class Controller(ABC):
@@ -20,15 +41,18 @@ class Controller(ABC):
     step(q, v)`` every ``sample_time`` seconds; the torque is meant to be
     held until the next sample. ``step`` returns the saturated torque and
     advances the internal state by one sample. The same object runs inside
-    :func:`vfc_pin.simulate` or in a user's own real-time loop.
+    :func:`vfc_pin.simulate` or in a user's own real-time loop; ``reset``
+    may be called again at any time to restart it.
 
     After each step the last values are readable: ``e_r`` (velocity-field
     error ϑ(q) − v [rad/s]), ``tau_command`` (before saturation [N m]),
-    ``tau`` (after), ``desired_velocity`` ϑ(q) and ``beta`` = Dϑ(q)·v.
+    ``tau`` (after), ``desired_velocity`` ϑ(q) and ``beta`` = Dϑ(q)·v;
+    :meth:`internals` gathers the controller's signals and states (η̄ and
+    the integrator state for the robust controllers).
 
     Attributes:
         field: the joint-space field ϑ being tracked.
-        sample_time: T_s [s].
+        sample_time: T_s [s] (0 for a static law constructed without one).
         torque_limits: (nv,) saturation [N m], or None.
     """
 
@@ -48,22 +72,45 @@ class Controller(ABC):
         self.nq, self.nv = field.nq, field.nv
         self.sample_time = 0.0 if sample_time is None else positive_scalar(sample_time, "sample_time", "s")
         self.torque_limits = check_limits(torque_limits, self.nv)
+        self._neg_limits: FloatArray | None = None if self.torque_limits is None else -self.torque_limits
         self._ready = False
         z = np.zeros(self.nv)
         self.e_r, self.beta, self.desired_velocity = z.copy(), z.copy(), z.copy()
         self.tau_command, self.tau = z.copy(), z.copy()
 
     def _checked(self, q: Any, v: Any) -> tuple[FloatArray, FloatArray]:
-        return vector(q, self.nq, "q", "(nq,)"), vector(v, self.nv, "v", "(nv,)")
+        return _fast_vector(q, self.nq, "q", "(nq,)"), _fast_vector(v, self.nv, "v", "(nv,)")
 
     def reset(self, q: Any, v: Any) -> None:
-        """Initialise the internal state from the first measured (q, v)."""
+        """Initialise the internal state from the first measured (q, v).
+
+        Args:
+            q: measured configuration, (nq,) [rad].
+            v: measured joint velocity, (nv,) [rad/s].
+
+        Raises:
+            ShapeError: q or v has the wrong shape.
+            NonFiniteError: q or v contains NaN or infinity.
+        """
         q, v = self._checked(q, v)
         self._reset(q, v)
         self._ready = True
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """One sample: the torque to apply now [N m], (nv,); advances the state by T_s."""
+        """One sample: the torque to apply now [N m], (nv,); advances the state by T_s.
+
+        Args:
+            q: measured configuration, (nq,) [rad].
+            v: measured joint velocity, (nv,) [rad/s].
+
+        Returns:
+            The (saturated) torque, a new (nv,) array.
+
+        Raises:
+            ControllerStateError: called before :meth:`reset`.
+            ShapeError: q or v has the wrong shape.
+            NonFiniteError: q or v contains NaN or infinity.
+        """
         if not self._ready:
             raise ControllerStateError(f"{type(self).__name__}.step called before reset(q, v)")
         q, v = self._checked(q, v)
@@ -78,8 +125,13 @@ class Controller(ABC):
         """Step with checked inputs (the simulator's hot path)."""
 
     def _saturate(self, tau_c: FloatArray) -> FloatArray:
+        """Store τ_c and sat(τ_c) (see :func:`~vfc_pin.control.saturate`) and return the latter."""
         self.tau_command = tau_c
-        self.tau = saturate(tau_c, self.torque_limits)
+        lim, neg = self.torque_limits, self._neg_limits
+        if lim is None or neg is None:
+            self.tau = tau_c
+        else:
+            self.tau = np.minimum(np.maximum(tau_c, neg), lim)
         return self.tau
 
     def internals(self) -> dict[str, FloatArray]:

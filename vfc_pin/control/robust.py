@@ -19,8 +19,19 @@ if TYPE_CHECKING:
 MbarLike = Any  # constant SPD matrix (scalar, (n,) diagonal, (n, n)) or callable q -> (n, n)
 
 
+def _diagonal(A: FloatArray | None) -> FloatArray | None:
+    """The diagonal of A if A is diagonal (then d * x == A @ x bit for bit), else None."""
+    if A is None or np.count_nonzero(A - np.diag(np.diagonal(A))):
+        return None
+    return np.array(np.diagonal(A))
+
+
 class _ObserverVFC(Controller):
-    """Shared parts of RobustVFC and PIVFC: M̄, K_r, ξ, φ̄, saturation and ARW."""
+    """Shared parts of RobustVFC and PIVFC: M̄, K_r, ξ, φ̄, saturation and ARW.
+
+    Diagonal gains (the usual case) are applied as element-wise products,
+    which give the same bits as the matrix products and cost half as much.
+    """
 
     def __init__(
         self,
@@ -41,87 +52,139 @@ class _ObserverVFC(Controller):
         self.Kr = gain_matrix(Kr, n, "Kr")
         self.xi = positive_scalar(xi, "xi", "s")
         self._Mbar_fn: Callable[[FloatArray], Any] | None = None
+        self._Mbar_inv: FloatArray | None
         if callable(Mbar):
             self._Mbar_fn = Mbar
             self.Mbar: FloatArray = np.eye(n)
-            self._Mbar_inv: FloatArray = np.eye(n)
+            self._Mbar_inv = np.eye(n)
             self._Mbar_checked = False
+            self._mb_d: FloatArray | None = None
+            self._mbinv_d: FloatArray | None = None
         else:
             self.Mbar = gain_matrix(Mbar, n, "Mbar")
             self._Mbar_inv = np.asarray(np.linalg.inv(self.Mbar), dtype=float)
-        if model_estimate is not None and (model_estimate.nq, model_estimate.nv) != (self.nq, self.nv):
-            raise InputError(
-                f"model_estimate has (nq, nv) = ({model_estimate.nq}, {model_estimate.nv}), "
-                f"expected ({self.nq}, {self.nv})",
-                "model_estimate",
-            )
+            self._mb_d = _diagonal(self.Mbar)
+            self._mbinv_d = _diagonal(self._Mbar_inv)
+        if model_estimate is not None:
+            from ..robot import Robot
+
+            if not isinstance(model_estimate, Robot):
+                raise InputError(
+                    f"model_estimate must be a vfc_pin.Robot (or None), got {type(model_estimate).__name__}",
+                    "model_estimate",
+                )
+            if (model_estimate.nq, model_estimate.nv) != (self.nq, self.nv):
+                raise InputError(
+                    f"model_estimate has (nq, nv) = ({model_estimate.nq}, {model_estimate.nv}), "
+                    f"expected ({self.nq}, {self.nv})",
+                    "model_estimate",
+                )
         self.model_estimate = model_estimate
         self.arw_gain = None if arw_gain is None else gain_matrix(arw_gain, n, "arw_gain")
         if self.arw_gain is not None and self.torque_limits is None:
             raise InputError("arw_gain needs torque_limits (it acts on τ_sat − τ_c)", "arw_gain")
         self.anti_windup = bool(anti_windup)
+        self._kr_d = _diagonal(self.Kr)
+        self._arw_d = _diagonal(self.arw_gain)
         self._zero = np.zeros(n)
         self.z_arw = np.zeros(n)  # ∫(τ_sat − τ_c) of Sec. V-C
         self.phi_bar = np.zeros(n)
 
-    def _mbar(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        if self._Mbar_fn is None:
-            return self.Mbar, self._Mbar_inv
+    # ----------------------------------------------------------------- pieces of the law
+    def _load_mbar(self, q: FloatArray) -> None:
+        """Evaluate a callable M̄(q) for this sample (checked once after each reset)."""
+        assert self._Mbar_fn is not None
         M = np.asarray(self._Mbar_fn(q), dtype=float)
         if not self._Mbar_checked:
             M = gain_matrix(M, self.nv, "Mbar(q)")
             self._Mbar_checked = True
         self.Mbar = M
-        return M, np.linalg.inv(M)
+        self._Mbar_inv = None  # inverted only if the observer needs it (saturation)
 
-    def _phi_bar(self, q: FloatArray, v: FloatArray) -> FloatArray:
-        """φ̄ = ḡ(q) + C̄(q, v) v from the model estimate, or 0 (the paper's analysis)."""
-        if self.model_estimate is None:
-            return self._zero
+    def _mb(self, u: FloatArray) -> FloatArray:
+        """M̄ u with this sample's M̄."""
+        d = self._mb_d
+        return d * u if d is not None else self.Mbar @ u
+
+    def _kr(self, e: FloatArray) -> FloatArray:
+        """K_r e."""
+        d = self._kr_d
+        return d * e if d is not None else self.Kr @ e
+
+    def _phi(self, q: FloatArray, v: FloatArray) -> FloatArray:
+        """φ̄ = ḡ(q) + C̄(q, v) v from the model estimate (one RNEA, ``nonLinearEffects``)."""
         r = self.model_estimate
+        assert r is not None
         return np.array(pin.nonLinearEffects(r.model, r.data, q, v))
 
-    def _finish(self, tau_pi: FloatArray, Mbinv: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Add the G_ARW term, saturate, and return (τ, correction M̄⁻¹(τ_obs − τ_pi)) for the observer."""
-        tau_c = tau_pi if self.arw_gain is None else tau_pi + self.arw_gain @ self.z_arw
+    def _finish(self, tau_pi: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """Add the G_ARW term, saturate; return (τ, observer correction M̄⁻¹(τ_sat − τ_c) or None)."""
+        G = self.arw_gain
+        if G is None:
+            tau_c = tau_pi
+        else:
+            d = self._arw_d
+            tau_c = tau_pi + (d * self.z_arw if d is not None else G @ self.z_arw)
         tau = self._saturate(tau_c)
-        if self.arw_gain is not None:
-            self.z_arw = self.z_arw + self.sample_time * (tau - tau_c)
-        if self.anti_windup and self.torque_limits is not None:
-            # The observer sees the applied torque: built-in anti-reset windup (Sec. V-C).
-            return tau, Mbinv @ (tau - tau_c)
-        return tau, self._zero
+        if self.torque_limits is None:
+            return tau, None
+        diff = tau - tau_c
+        if G is not None:
+            self.z_arw = self.z_arw + self.sample_time * diff
+        if not self.anti_windup:
+            return tau, None
+        # The observer sees the applied torque: built-in anti-reset windup (Sec. V-C).
+        d = self._mbinv_d
+        if d is not None:
+            return tau, d * diff
+        if self._Mbar_inv is None:
+            self._Mbar_inv = np.asarray(np.linalg.inv(self.Mbar), dtype=float)
+        return tau, self._Mbar_inv @ diff
 
     def _common_reset(self) -> None:
         self.z_arw = np.zeros(self.nv)
         if self._Mbar_fn is not None:
             self._Mbar_checked = False
 
+    def _arw_internals(self, out: dict[str, FloatArray]) -> dict[str, FloatArray]:
+        if self.arw_gain is not None:
+            out["z_arw"] = self.z_arw
+        return out
+
 
 class RobustVFC(_ObserverVFC):
     """Implements (11)–(12): τ = φ̄ + M̄(β + η̄ + K_r e_r), the robust PI/observer VFC.
 
     The modelling-error estimator (12), sampled by explicit Euler:
-    η̄ = (w + e_r)/ξ, ẇ = −β + M̄⁻¹(τ − φ̄) − η̄, w(0) = −e_r(0) (η̄(0) = 0).
-    Substituting τ gives ẇ = K_r e_r: the PI form (13)–(15). With
-    ``torque_limits`` the *applied* (saturated) torque drives the observer,
-    ẇ = K_r e_r + M̄⁻¹(τ_sat − τ_c): the built-in anti-reset windup of
-    Sec. V-C (set ``anti_windup=False`` to feed the commanded torque instead).
-    ``arw_gain`` adds the explicit term G_ARW ∫(τ_sat − τ_c) of Sec. V-C.
+    η̄_k = (w_k + e_r,k)/ξ, w_{k+1} = w_k + T_s[−β_k + M̄⁻¹(τ_k − φ̄_k) − η̄_k],
+    w(0) = −e_r(0) (η̄(0) = 0). Substituting τ gives ẇ = K_r e_r: the PI
+    form (13)–(15). With ``torque_limits`` the *applied* (saturated) torque
+    drives the observer, ẇ = K_r e_r + M̄⁻¹(τ_sat − τ_c): the built-in
+    anti-reset windup of Sec. V-C, which is the paper's G_ARW form with
+    G_ARW = I/ξ (set ``anti_windup=False`` to feed the commanded torque
+    instead, the plain PI that winds up). ``arw_gain`` adds an explicit term
+    G_ARW ∫(τ_sat − τ_c) dt to the command, on top of the built-in one; it
+    is zero as long as the limits are not hit.
 
-    The Euler observer converges to the continuous law as T_s → 0; its fast
-    mode is stable for ξ > T_s λ_max(M⁻¹M̄)/2 (:func:`vfc_pin.tuning.min_xi`).
+    The Euler observer converges to the continuous law as T_s → 0 (first
+    order); its fast mode, frozen at q, is stable for
+    ξ > T_s λ_max(M⁻¹M̄)/2 (:func:`vfc_pin.tuning.min_xi`).
 
     Args:
         field: joint-space field ϑ (e.g. ``task_to_joint(PaperCircle(), arm)``).
         Mbar: M̄ [kg m²], constant SPD (scalar, (n,) diagonal, (n, n)) or callable q -> (n, n).
         Kr: K_r [1/s], positive definite.
         xi: ξ [s] > 0, the observer's time constant (ξ⁻¹ is its gain).
-        sample_time: T_s [s].
-        torque_limits: optional (nv,) saturation [N m].
+        sample_time: T_s [s] > 0.
+        torque_limits: optional (nv,) saturation [N m], each > 0 (inf for none).
         model_estimate: optional Robot whose g and C give φ̄ (default φ̄ = 0).
-        arw_gain: optional G_ARW, (nv, nv) (needs torque_limits).
+        arw_gain: optional G_ARW [1/s], scalar, (nv,) or SPD (nv, nv) (needs torque_limits).
         anti_windup: feed the applied torque to the observer (default True).
+
+    Raises:
+        InputError: a gain not symmetric positive definite, ξ or T_s not > 0,
+            limits not > 0, model_estimate of another size.
+        ShapeError: a gain or the limits of the wrong size.
     """
 
     def __init__(
@@ -152,19 +215,25 @@ class RobustVFC(_ObserverVFC):
     def _step(self, q: FloatArray, v: FloatArray) -> FloatArray:
         theta, beta = self.field.velocity_and_rate(q, v)
         e_r = theta - v
-        Mb, Mbinv = self._mbar(q)
-        phi = self._phi_bar(q, v)
+        if self._Mbar_fn is not None:
+            self._load_mbar(q)
+        kre = self._kr(e_r)
         eta = (self.w + e_r) / self.xi
-        tau_pi = phi + Mb @ (beta + eta + self.Kr @ e_r)
-        tau, corr = self._finish(tau_pi, Mbinv)
+        tau_pi = self._mb(beta + eta + kre)
+        if self.model_estimate is not None:
+            phi = self._phi(q, v)
+            tau_pi = phi + tau_pi
+        else:
+            phi = self._zero
+        tau, corr = self._finish(tau_pi)
         self.desired_velocity, self.beta, self.e_r, self.eta_bar, self.phi_bar = theta, beta, e_r, eta, phi
-        # ẇ = −β + M̄⁻¹(τ_obs − φ̄) − η̄ = K_r e_r + M̄⁻¹(τ_obs − τ_pi)
-        self.w = self.w + self.sample_time * (self.Kr @ e_r + corr)
+        # ẇ = −β + M̄⁻¹(τ_obs − φ̄) − η̄ = K_r e_r + M̄⁻¹(τ_obs − τ_c)
+        self.w = self.w + self.sample_time * (kre if corr is None else kre + corr)
         return tau
 
     def internals(self) -> dict[str, FloatArray]:
-        """e_r, β, η̄ and the observer state w after the last step."""
-        return {"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, "w": self.w}
+        """e_r, β, η̄ (of the last step) and the observer state w (for the next), (+ z_arw)."""
+        return self._arw_internals({"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, "w": self.w})
 
     def __repr__(self) -> str:
         """Gains and field."""
@@ -181,7 +250,11 @@ class PIVFC(_ObserverVFC):
     K_I = K_r/ξ (15). The integrator starts at ∫e_r(0) = −K_r⁻¹ e_r(0), which
     makes it identical to :class:`RobustVFC` (w = K_r ∫e_r); with
     ``anti_windup`` the integrator also takes K_r⁻¹M̄⁻¹(τ_sat − τ_c), the same
-    built-in anti-windup. Sampled by explicit Euler, as RobustVFC.
+    built-in anti-windup. Sampled by explicit Euler, as RobustVFC; the
+    arguments and errors are those of :class:`RobustVFC`.
+
+    ``eta_bar`` (η̄ = F_PI − K_r e_r, the observer's estimate in RobustVFC's
+    terms) is also available, so both forms expose the same signals.
     """
 
     def __init__(
@@ -203,28 +276,57 @@ class PIVFC(_ObserverVFC):
         n = self.nv
         self.K_P = np.eye(n) / self.xi + self.Kr
         self.K_I = self.Kr / self.xi
-        self._Kr_inv = np.linalg.inv(self.Kr)
+        self._Kr_inv: FloatArray = np.asarray(np.linalg.inv(self.Kr), dtype=float)
+        self._kp_d, self._ki_d = _diagonal(self.K_P), _diagonal(self.K_I)
+        self._krinv_d = _diagonal(self._Kr_inv)
         self.integral = np.zeros(n)
+        self._integral_k: FloatArray | None = None  # the integral used by the last step
 
     def _reset(self, q: FloatArray, v: FloatArray) -> None:
         e_r0 = self.field._velocity(q) - v
         self.integral = -self._Kr_inv @ e_r0
+        self._integral_k = None
         self._common_reset()
 
     def _step(self, q: FloatArray, v: FloatArray) -> FloatArray:
         theta, beta = self.field.velocity_and_rate(q, v)
         e_r = theta - v
-        Mb, Mbinv = self._mbar(q)
-        phi = self._phi_bar(q, v)
-        tau_pi = phi + Mb @ beta + Mb @ (self.K_P @ e_r + self.K_I @ self.integral)
-        tau, corr = self._finish(tau_pi, Mbinv)
+        if self._Mbar_fn is not None:
+            self._load_mbar(q)
+        I_k = self.integral
+        kp, ki = self._kp_d, self._ki_d
+        f_p = kp * e_r if kp is not None else self.K_P @ e_r
+        f_i = ki * I_k if ki is not None else self.K_I @ I_k
+        p = self._mb(beta)
+        if self.model_estimate is not None:
+            phi = self._phi(q, v)
+            p = phi + p
+        else:
+            phi = self._zero
+        tau_pi = p + self._mb(f_p + f_i)
+        tau, corr = self._finish(tau_pi)
         self.desired_velocity, self.beta, self.e_r, self.phi_bar = theta, beta, e_r, phi
-        self.integral = self.integral + self.sample_time * (e_r + self._Kr_inv @ corr)
+        self._integral_k = I_k
+        if corr is None:
+            self.integral = I_k + self.sample_time * e_r
+        else:
+            d = self._krinv_d
+            c = d * corr if d is not None else self._Kr_inv @ corr
+            self.integral = I_k + self.sample_time * (e_r + c)
         return tau
 
+    @property
+    def eta_bar(self) -> FloatArray:
+        """η̄ of the last step, (K_r ∫e_r + e_r)/ξ = F_PI − K_r e_r (zeros before the first step)."""
+        if self._integral_k is None:
+            return np.zeros(self.nv)
+        return np.asarray((self._kr(self._integral_k) + self.e_r) / self.xi, dtype=float)
+
     def internals(self) -> dict[str, FloatArray]:
-        """e_r, β and the integral ∫e_r after the last step."""
-        return {"e_r": self.e_r, "beta": self.beta, "integral": self.integral}
+        """e_r, β, η̄ (of the last step) and the integral ∫e_r (for the next), (+ z_arw)."""
+        return self._arw_internals(
+            {"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, "integral": self.integral}
+        )
 
     def __repr__(self) -> str:
         """Gains and field."""
