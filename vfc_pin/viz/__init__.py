@@ -48,9 +48,11 @@ if TYPE_CHECKING:
 def _require_meshcat(feature: str) -> None:
     """Raise OptionalDependencyError unless meshcat (and its viewer bundle) can be imported."""
     try:
-        importlib.import_module("meshcat")
-        importlib.import_module("meshcat.geometry")
-        importlib.import_module("meshcat.animation")
+        with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            importlib.import_module("meshcat")
+            importlib.import_module("meshcat.geometry")
+            importlib.import_module("meshcat.animation")
     except ImportError as exc:
         raise OptionalDependencyError("meshcat", "viz", feature) from exc
 

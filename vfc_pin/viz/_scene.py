@@ -237,16 +237,20 @@ class Scene:
                 self.velocity_scale = float(ov.velocity_scale)
             else:
                 self.velocity_scale = 0.15 * self.size / ref if ref > 1e-9 else 0.0
-            # The desired arrow is wider and translucent: where the two agree, the
-            # actual (yellow) one shows inside a red sleeve.
+            # The desired arrow is wider; the actual one is drawn on top of everything
+            # (transparent objects render last, no depth test): where they agree the
+            # actual (yellow) arrow shows inside a red sleeve.
             for path, name, wide in (
                 (DESIRED_VELOCITY, "desired_velocity", 1.8),
                 (ACTUAL_VELOCITY, "actual_velocity", 1.0),
             ):
                 av, af = geo.arrow_mesh(width=wide)
-                mat = mg.MeshBasicMaterial(color=ov.color(name))
                 if wide > 1.0:
-                    mat = mg.MeshBasicMaterial(color=ov.color(name), transparent=True, opacity=0.55)
+                    mat = mg.MeshBasicMaterial(color=ov.color(name))
+                else:
+                    mat = mg.MeshBasicMaterial(
+                        color=ov.color(name), transparent=True, opacity=1.0, depthTest=False
+                    )
                 self.vis[path].set_object(mg.TriangularMeshGeometry(av, af), mat)
                 self.vis[path].set_transform(self._arrow_matrix(self.fill, np.zeros(3)))
         self.viz.display(q_show)
