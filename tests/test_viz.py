@@ -24,7 +24,9 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
+import psutil  # dev dependency: a missing one must fail, not skip
 import pytest
+from PIL import Image
 
 import vfc_pin as vfc
 from vfc_pin import viz
@@ -32,9 +34,6 @@ from vfc_pin.exceptions import InputError, OptionalDependencyError
 from vfc_pin.result import SimulationResult
 from vfc_pin.viz import _geometry as geo
 from vfc_pin.viz import paths as P
-
-psutil = pytest.importorskip("psutil")
-Image = pytest.importorskip("PIL.Image")
 
 Q0_ARM = np.deg2rad([45.0, 90.0])
 Q0_PANDA = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
@@ -304,6 +303,15 @@ def test_point_attractor_draws_its_target(arm, arm_result):
     assert rec.object(P.CURVE)["object"]["geometries"][0]["type"] == "SphereGeometry"
     m = np.array(rec.nodes[P.CURVE].transform["matrix"]).reshape(4, 4).T
     np.testing.assert_allclose(m[:3, 3], [0.4, 0.0, 0.2])
+
+
+def test_robot_without_visuals_is_a_stick_figure(arm, arm_result):
+    bare = vfc.Robot(arm.model, ee_frame="tip", task_axes="xz")
+    assert bare.visual_model is None
+    rec = viz.record(arm_result, bare)
+    robot = [p for p in rec.object_paths() if p.startswith(P.ROBOT)]
+    assert f"{P.ROBOT}/joint_shoulder" in robot and f"{P.ROBOT}/link_elbow" in robot
+    assert set(robot) <= set(rec.animated_paths())
 
 
 def test_replay_runs_at_real_speed(arm, arm_result, arm_field):
