@@ -2,7 +2,8 @@
 
 Between samples the controller's torque is held (zero-order hold) and the
 plant, a :class:`~vfc_pin.Robot`, is integrated with Pinocchio's forward
-dynamics (ABA) by classical RK4 with ``substeps`` steps per sample.
+dynamics (ABA) by classical RK4, with a number of steps per sample chosen
+from the plant's local friction stiffness (or fixed by ``substeps``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import pinocchio as pin
 
 from ._checks import FloatArray, positive_scalar, vector
 from .control.base import Controller
+from .control.inverse_dynamics import InverseDynamicsVFC
+from .control.robust import PIVFC, RobustVFC
 from .control.saturation import check_limits, saturate
 from .exceptions import InputError, SimulationDiverged
 from .result import SimulationResult
@@ -24,68 +27,126 @@ from .robot import COULOMB_WIDTH, Robot
 
 #: RK4 steps are chosen so that h · (friction stiffness) stays below this
 _STIFF_STEP = 0.5
+#: longest RK4 step [s] outside the friction's stiff band
+_MAX_STEP = 2.5e-3
+#: controllers whose ``_step`` stores ϑ(q) of the q it was given in ``desired_velocity``
+_STORES_THETA = (RobustVFC._step, PIVFC._step, InverseDynamicsVFC._step)
 
 
 class _Plant:
-    """The arm's dynamics M q̈ + C q̇ + g = τ − τ_f(q̇) with optional smooth friction."""
+    """The arm's dynamics M q̈ + C q̇ + g = τ − τ_f(q̇) with optional smooth friction.
+
+    Step-size control: the friction Jacobian ∂τ_f/∂q̇ = D(q̇) = diag(F_v +
+    (F_c / v_s) sech²(q̇ / v_s)) makes q̈ = M⁻¹(…) stiff near q̇_i = 0, with
+    rates the eigenvalues of D^½ M⁻¹ D^½, bounded by its trace Σ d_i (M⁻¹)_ii
+    ≤ Σ d_i m_i, m_i = 1.2 max_q (M⁻¹)_ii over sampled configurations. Each
+    sample gets n = max(n_min, ⌈T_s λ / 0.5⌉) RK4 steps, λ from d at the
+    smallest speed each joint can reach within the sample, |q̇_i| − 2 T_s |q̈_i|.
+    Far from q̇ = 0 this is n_min (one step per 2.5 ms); near it, as many as
+    the global bound (h λ ≤ 0.5 keeps RK4's damping of the fast mode within
+    5e-4 of exp(h λ)).
+    """
 
     def __init__(self, robot: Robot, friction: bool, coulomb_width: float) -> None:
         self.model, self.data = robot.model, robot.data
-        self.Fv = robot.viscous_friction.copy() if friction else np.zeros(robot.nv)
-        self.Fc = robot.coulomb_friction.copy() if friction else np.zeros(robot.nv)
+        nv = robot.nv
+        self.Fv = robot.viscous_friction.copy() if friction else np.zeros(nv)
+        self.Fc = robot.coulomb_friction.copy() if friction else np.zeros(nv)
         self.vs = coulomb_width
+        self.ivs = 1.0 / coulomb_width
         self.has_friction = bool(friction and (np.any(self.Fv) or np.any(self.Fc)))
+        self.has_coulomb = bool(friction and np.any(self.Fc))
         self.vector_space = robot.nq == robot.nv
+        self.minv_diag = self._minv_diag(robot) if self.has_friction else np.zeros(nv)
+        self.lam_viscous = float(self.Fv @ self.minv_diag)  # [1/s]
+        self.coulomb_rate = self.Fc * self.ivs * self.minv_diag  # m_i F_c,i / v_s [1/s]
 
-    def friction(self, v: FloatArray) -> FloatArray:
-        """τ_f = F_v v + F_c tanh(v / v_s) [N m]."""
-        return self.Fv * v + self.Fc * np.tanh(v / self.vs)
+    @staticmethod
+    def _minv_diag(robot: Robot) -> FloatArray:
+        """1.2 × the largest diagonal of M(q)⁻¹ over 64 seeded configurations within the limits."""
+        rng = np.random.default_rng(0)
+        m = np.zeros(robot.nv)
+        for _ in range(64):
+            Minv = pin.computeMinverse(robot.model, robot.data, robot.random_configuration(rng))
+            m = np.maximum(m, np.diag(Minv))
+        return 1.2 * m
+
+    def plan(self, sample_time: float, substeps: int | None) -> None:
+        """Fix the step rule for samples of ``sample_time`` [s]: ``substeps`` or adaptive (None)."""
+        Ts = sample_time
+        self.Ts = Ts
+        self.n_min = max(
+            1, math.ceil(Ts / _MAX_STEP - 1e-9), math.ceil(Ts * self.lam_viscous / _STIFF_STEP - 1e-9)
+        )
+        self.n_fixed = self.n_min if substeps is None else int(substeps)
+        self.adaptive = substeps is None and self.has_coulomb
+        self.reach_gain = 2.0 * Ts
+        self.Ts_stiff = Ts / _STIFF_STEP
+        # Every joint at least this far from zero speed [rad/s] keeps n_min steps:
+        # Σ m_i F_c,i / v_s · sech²(u / v_s) <= budget.
+        budget = self.n_min * _STIFF_STEP / Ts - self.lam_viscous
+        total = float(np.sum(self.coulomb_rate))
+        if self.adaptive and budget >= total:
+            self.adaptive = False
+        self.u_flat = self.vs * math.acosh(math.sqrt(total / budget)) if self.adaptive else 0.0
+
+    def steps(self, v: FloatArray, a: FloatArray) -> int:
+        """RK4 steps for the next sample from the speed v and acceleration a at its start."""
+        if not self.adaptive:
+            return self.n_fixed
+        reach = self.reach_gain * np.abs(a)  # how far q̇ can move within the sample, with margin 2
+        u = np.abs(v) - reach
+        if float(u.min()) >= self.u_flat:
+            return self.n_min
+        t = np.tanh(np.maximum(u, 0.0) * self.ivs)
+        lam = self.lam_viscous + float(self.coulomb_rate @ (1.0 - t * t))
+        return max(self.n_min, math.ceil(lam * self.Ts_stiff - 1e-9))
 
     def accel(self, q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
+        """q̈ by ABA with τ − τ_f(v)."""
         if self.has_friction:
-            tau = tau - self.Fv * v - self.Fc * np.tanh(v / self.vs)
+            tau = tau - self.Fv * v - self.Fc * np.tanh(v * self.ivs)
         return pin.aba(self.model, self.data, q, v, tau)
 
     def rk4(
-        self, q: FloatArray, v: FloatArray, tau: FloatArray, h: float, n: int
+        self, q: FloatArray, v: FloatArray, tau: FloatArray, a1: FloatArray, h: float, n: int
     ) -> tuple[FloatArray, FloatArray]:
-        acc = self.accel
+        """n classical RK4 steps of size h under the held torque; a1 = q̈(q, v, τ) is given."""
+        model, data = self.model, self.data
+        hh, h6 = 0.5 * h, h / 6.0
+        if self.has_friction:
+            acc = self.accel
+        else:
+
+            def acc(q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
+                return pin.aba(model, data, q, v, tau)
+
         if self.vector_space:
-            for _ in range(n):
-                a1 = acc(q, v, tau)
-                v2 = v + 0.5 * h * a1
-                a2 = acc(q + 0.5 * h * v, v2, tau)
-                v3 = v + 0.5 * h * a2
-                a3 = acc(q + 0.5 * h * v2, v3, tau)
+            for i in range(n):
+                if i:
+                    a1 = acc(q, v, tau)
+                v2 = v + hh * a1
+                a2 = acc(q + hh * v, v2, tau)
+                v3 = v + hh * a2
+                a3 = acc(q + hh * v2, v3, tau)
                 v4 = v + h * a3
                 a4 = acc(q + h * v3, v4, tau)
-                q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-                v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+                q = q + h6 * (v + v4 + 2.0 * (v2 + v3))
+                v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
             return q, v
-        model = self.model
-        for _ in range(n):  # on the configuration manifold: q ⊕ (h · velocity)
-            a1 = acc(q, v, tau)
-            v2 = v + 0.5 * h * a1
-            a2 = acc(pin.integrate(model, q, 0.5 * h * v), v2, tau)
-            v3 = v + 0.5 * h * a2
-            a3 = acc(pin.integrate(model, q, 0.5 * h * v2), v3, tau)
+        integrate = pin.integrate
+        for i in range(n):  # on the configuration manifold: q ⊕ (h · velocity)
+            if i:
+                a1 = acc(q, v, tau)
+            v2 = v + hh * a1
+            a2 = acc(integrate(model, q, hh * v), v2, tau)
+            v3 = v + hh * a2
+            a3 = acc(integrate(model, q, hh * v2), v3, tau)
             v4 = v + h * a3
-            a4 = acc(pin.integrate(model, q, h * v3), v4, tau)
-            q = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
-            v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            a4 = acc(integrate(model, q, h * v3), v4, tau)
+            q = integrate(model, q, h6 * (v + v4 + 2.0 * (v2 + v3)))
+            v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
         return q, v
-
-    def stiffness(self, robot: Robot) -> float:
-        """Upper estimate [1/s] of the friction's rate max λ(M⁻¹ ∂τ_f/∂v) over sampled q."""
-        if not self.has_friction:
-            return 0.0
-        D = self.Fv + self.Fc / self.vs
-        rng = np.random.default_rng(0)
-        lam = 0.0
-        for _ in range(64):
-            Minv = np.linalg.inv(robot.mass_matrix(robot.random_configuration(rng)))
-            lam = max(lam, float(np.max(np.linalg.eigvals(Minv @ np.diag(D)).real)))
-        return 1.2 * lam
 
 
 class _Sensor:
@@ -102,14 +163,27 @@ class _Sensor:
     ) -> None:
         nv = robot.nv
         if encoder_counts is None:
-            self.step = None
+            self.step: FloatArray | None = None
         else:
-            counts = np.asarray(encoder_counts, dtype=float) * np.ones(nv)
+            try:
+                counts = np.asarray(encoder_counts, dtype=float) * np.ones(nv)
+            except ValueError as exc:
+                raise InputError(
+                    f"encoder_counts must be a scalar or ({nv},) counts per revolution, "
+                    f"got {encoder_counts!r}",
+                    "encoder_counts",
+                ) from exc
             counts = vector(counts, nv, "encoder_counts", "(nv,) counts per revolution")
             if np.any(counts <= 0):
                 raise InputError(f"encoder_counts must be > 0, got {counts.tolist()}", "encoder_counts")
             self.step = 2.0 * np.pi / counts  # [rad/count]
-        sd = np.zeros(nv) if noise_std is None else np.asarray(noise_std, dtype=float) * np.ones(nv)
+            self.inv_step = counts / (2.0 * np.pi)
+        try:
+            sd = np.zeros(nv) if noise_std is None else np.asarray(noise_std, dtype=float) * np.ones(nv)
+        except ValueError as exc:
+            raise InputError(
+                f"noise_std must be a scalar or ({nv},) [rad], got {noise_std!r}", "noise_std"
+            ) from exc
         sd = vector(sd, nv, "noise_std", "(nv,) [rad]")
         if np.any(sd < 0):
             raise InputError(f"noise_std must be >= 0 [rad], got {sd.tolist()}", "noise_std")
@@ -119,45 +193,38 @@ class _Sensor:
                 f"velocity must be 'true' or 'backward_difference', got {velocity!r}", "velocity"
             )
         self.backward = velocity == "backward_difference"
+        self.exact = self.step is None and self.noise is None
         self.rng = np.random.default_rng(seed)
         self.robot = robot
         self.Ts = sample_time
+        self.inv_Ts = 1.0 / sample_time
         self.neutral = robot.neutral()
         self.vector_space = robot.nq == robot.nv
         self.q_prev: FloatArray | None = None
 
-    def _angles(self, q: FloatArray) -> FloatArray:
-        return q if self.vector_space else self.robot.difference(self.neutral, q)
-
     def measure_q(self, q: FloatArray) -> FloatArray:
-        if self.step is None and self.noise is None:
+        """Encoder angles (rounded to the count) plus noise; q itself with ideal sensors."""
+        if self.exact:
             return q
-        a = self._angles(q)
+        a = q if self.vector_space else self.robot.difference(self.neutral, q)
         if self.step is not None:
-            a = self.step * np.round(a / self.step)
+            a = self.step * np.round(a * self.inv_step)
         if self.noise is not None:
             a = a + self.noise * self.rng.standard_normal(a.shape[0])
         return a if self.vector_space else self.robot.integrate(self.neutral, a)
 
     def measure_v(self, q_meas: FloatArray, v_true: FloatArray) -> FloatArray:
+        """The true velocity, or (q_k − q_{k−1}) / T_s of the measured positions."""
         if not self.backward:
             return v_true
         assert self.q_prev is not None
         if self.vector_space:
-            v = (q_meas - self.q_prev) / self.Ts
-        else:
-            v = self.robot.difference(self.q_prev, q_meas) / self.Ts
-        return v
+            return (q_meas - self.q_prev) * self.inv_Ts
+        return self.robot.difference(self.q_prev, q_meas) * self.inv_Ts
 
     def start(self, q_meas: FloatArray, v0: FloatArray) -> None:
-        # The sample before t = 0, consistent with the initial velocity v0.
+        """The sample before t = 0, consistent with the initial velocity v0."""
         self.q_prev = self.robot.integrate(q_meas, -self.Ts * v0)
-
-
-def _auto_substeps(plant: _Plant, robot: Robot, sample_time: float) -> int:
-    lam = plant.stiffness(robot)
-    # 2 RK4 steps per sample at least; more when smooth Coulomb friction is stiff.
-    return max(2, int(math.ceil(sample_time * lam / _STIFF_STEP)))
 
 
 def simulate(
@@ -187,27 +254,35 @@ def simulate(
 
     Plant options (each off by default):
 
-    - ``friction=True``: viscous and Coulomb friction of the plant's URDF,
-      τ_f = F_v q̇ + F_c tanh(q̇ / v_s). The tanh is a smooth Coulomb model: it
-      reaches 76 % of F_c at |q̇| = v_s and 96 % at 2 v_s; ``coulomb_width``
-      v_s = 0.02 rad/s by default (the arm's speeds on the paper's circle are
-      0.1–0.5 rad/s). Stiction (sticking at rest) is not modelled.
+    - ``friction=True``: viscous and Coulomb friction of the plant's URDF
+      (``<dynamics damping friction>``), τ_f = F_v q̇ + F_c tanh(q̇ / v_s).
+      The tanh is a smooth Coulomb model: it reaches 76 % of F_c at
+      |q̇| = v_s and 96 % at 2 v_s; ``coulomb_width`` v_s = 0.02 rad/s by
+      default, small against the arm's speeds on the paper's circle
+      (0.1–0.5 rad/s) yet wide enough to integrate. Stiction (sticking at
+      rest) is not modelled: near q̇ = 0 the arm creeps against a torque that
+      grows as F_c q̇ / v_s.
     - ``torque_limits``: True for the plant's URDF ``effort`` limits, or an
       (nv,) array [N m]; the torque that acts is the saturated one.
     - ``encoder_counts``: counts per revolution per joint (e.g. the paper's
-      (1 024 000, 655 360)); positions are rounded to the encoder step.
-    - ``noise_std``: seeded Gaussian noise on measured positions [rad].
+      (1 024 000, 655 360)); measured angles are rounded to the encoder step.
+    - ``noise_std``: seeded Gaussian noise on measured positions [rad]; the
+      same ``seed`` gives the identical run.
     - ``velocity``: "true" (the plant's q̇) or "backward_difference" of the
-      measured positions at T_s (the paper's way).
+      measured positions at T_s, (q_k − q_{k−1}) / T_s (the paper's way).
 
     Model mismatch: pass a plant that differs from the controller's model,
     e.g. ``arm.with_payload(2.0)`` or ``arm.with_scaled_masses(1.2)``.
 
-    Integration: RK4 with ``substeps`` steps per sample; the default picks
-    enough steps that h times the friction's stiffness stays below 0.5 (at
-    least 2), so halving h changes the metrics by far less than they report.
+    Integration: classical RK4 on Pinocchio's ABA under the held torque.
+    By default the number of steps per sample adapts to the friction's
+    local stiffness (see ``_Plant``): one step per 2.5 ms where the smooth
+    Coulomb term is flat, and enough that h · stiffness <= 0.5 where some
+    joint's speed is near zero, so that halving the step changes the
+    reported metrics by far less than their printed digits (tests/test_simulate.py).
+    ``substeps=n`` fixes n steps per sample instead.
 
-    A run that blows up (non-finite state, a joint faster than
+    A run that blows up (non-finite torque or state, a joint faster than
     ``divergence_speed`` [rad/s], or a Pinocchio failure) stops, and the
     result is marked ``diverged`` with the time and reason (or
     :class:`~vfc_pin.exceptions.SimulationDiverged` is raised if asked).
@@ -223,17 +298,18 @@ def simulate(
         coulomb_width: v_s [rad/s] of the smooth Coulomb model.
         torque_limits: True, None/False, or (nv,) actuator limits [N m].
         encoder_counts: counts per revolution, scalar or (nv,).
-        noise_std: position noise standard deviation [rad], scalar or (nv,).
         velocity: "true" or "backward_difference".
+        noise_std: position noise standard deviation [rad], scalar or (nv,).
         seed: seed of the measurement noise.
-        substeps: RK4 steps per sample (default: automatic).
+        substeps: fixed RK4 steps per sample (default: adaptive, see above).
         divergence_speed: joint speed [rad/s] taken as divergence.
         raise_on_divergence: raise SimulationDiverged instead of marking the result.
         progress: tqdm bar; None shows it when stderr is a terminal and the run
-            takes more than 2 s.
+            takes more than 2 s of wall time.
 
     Returns:
-        A :class:`~vfc_pin.SimulationResult` with one row per sample.
+        A :class:`~vfc_pin.SimulationResult` with one row per sample; its
+        ``info`` records the options, the RK4 steps taken and the wall time.
     """
     if not isinstance(plant, Robot):
         raise InputError(f"plant must be a vfc_pin.Robot, got {type(plant).__name__}", "plant")
@@ -268,65 +344,103 @@ def simulate(
         limits = None
     else:
         limits = check_limits(torque_limits, plant.nv)
+    if substeps is not None and (
+        isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1
+    ):
+        raise InputError(f"substeps must be an integer >= 1 or None, got {substeps!r}", "substeps")
     model = _Plant(plant, friction, coulomb_width)
-    if substeps is None:
-        substeps = _auto_substeps(model, plant, Ts)
-    elif not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise InputError(f"substeps must be an integer >= 1, got {substeps!r}", "substeps")
-    h = Ts / substeps
     sensor = _Sensor(plant, encoder_counts, noise_std, velocity, seed, Ts)
+
+    model.plan(Ts, substeps)
 
     N = int(round(duration / Ts)) + 1
     nq, nv = plant.nq, plant.nv
     Q, V = np.empty((N, nq)), np.empty((N, nv))
     Qm, Vm = np.empty((N, nq)), np.empty((N, nv))
     TC, TA = np.empty((N, nv)), np.empty((N, nv))
-    internals: dict[str, list[FloatArray]] = {}
+    TH: FloatArray | None = None  # ϑ(q) at the true q, when the controller computed it there
+    internals: dict[str, FloatArray] = {}
 
     q_meas = sensor.measure_q(q)
     sensor.start(q_meas, v)
     v_meas = sensor.measure_v(q_meas, v)
     controller.reset(q_meas, v_meas)
+    reuse_theta = sensor.exact and type(controller)._step in _STORES_THETA
 
     bar = _progress_bar(N, progress)
     diverged, t_div, reason = False, float("nan"), ""
     k = n = 0  # n: samples fully recorded
+    rk4_steps = n_max = 0
     step = controller._step
+    accel = model.accel
+    rk4, steps = model.rk4, model.steps
+    isfinite = math.isfinite
+    speed2 = divergence_speed**2
     wall0 = time.perf_counter()
     try:
         for k in range(N):
             Q[k], V[k], Qm[k], Vm[k] = q, v, q_meas, v_meas
-            tau_c = step(q_meas, v_meas)
-            tau = saturate(controller.tau, limits)
-            TC[k], TA[k] = controller.tau_command, tau
+            tau_r = np.asarray(step(q_meas, v_meas), dtype=float)
+            if k == 0 and tau_r.shape != (nv,):
+                raise InputError(
+                    f"the controller returned a torque of shape {tau_r.shape}, expected ({nv},)", "controller"
+                )
+            # The commanded torque: the controller's own before saturation, if it saturated.
+            tau_c = controller.tau_command if controller.tau is tau_r else tau_r
+            tau = saturate(tau_r, limits)
+            TC[k], TA[k] = tau_c, tau
+            if k == 0:
+                internals = {
+                    name: np.empty((N,) + np.shape(val)) for name, val in controller.internals().items()
+                }
+                if reuse_theta:
+                    th0 = np.asarray(controller.desired_velocity, dtype=float)
+                    reuse_theta = th0.shape == (nv,) and bool(
+                        np.allclose(th0, controller.field._velocity(q), rtol=1e-9, atol=1e-12)
+                    )
+                    TH = np.empty((N, nv)) if reuse_theta else None
             for name, val in controller.internals().items():
-                internals.setdefault(name, []).append(np.array(val, copy=True))
+                internals[name][k] = val
+            if TH is not None:
+                TH[k] = controller.desired_velocity
             n = k + 1
-            if not (np.all(np.isfinite(tau_c)) and np.all(np.isfinite(tau))):
+            if not (isfinite(tau_c.dot(tau_c)) and isfinite(tau.dot(tau))) and not (
+                np.isfinite(tau_c).all() and np.isfinite(tau).all()
+            ):
                 diverged, t_div, reason = True, k * Ts, "the controller returned a non-finite torque"
                 break
             if k == N - 1:
                 break
-            q, v = model.rk4(q, v, tau, h, substeps)
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-                diverged, t_div, reason = True, (k + 1) * Ts, "the plant state became non-finite"
-                break
-            vmax = float(np.max(np.abs(v)))
-            if vmax > divergence_speed:
-                diverged, t_div = True, (k + 1) * Ts
-                reason = f"joint speed {vmax:.3g} rad/s exceeds divergence_speed = {divergence_speed:g} rad/s"
-                break
+            a1 = accel(q, v, tau)
+            ns = steps(v, a1)
+            q, v = rk4(q, v, tau, a1, Ts / ns, ns)
+            rk4_steps += ns
+            n_max = max(n_max, ns)
+            # Fast path: |v|² <= speed² implies max |v_i| <= speed (and finite).
+            if not (v.dot(v) <= speed2 and isfinite(q.dot(q))):
+                vmax = float(np.max(np.abs(v)))
+                if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                    diverged, t_div, reason = True, (k + 1) * Ts, "the plant state became non-finite"
+                    break
+                if vmax > divergence_speed:
+                    diverged, t_div = True, (k + 1) * Ts
+                    reason = (
+                        f"joint speed {vmax:.3g} rad/s exceeds divergence_speed = {divergence_speed:g} rad/s"
+                    )
+                    break
             sensor.q_prev = q_meas
             q_meas = sensor.measure_q(q)
             v_meas = sensor.measure_v(q_meas, v)
             if bar is not None and k % 200 == 0:
                 bar.update(min(200, N - bar.n))
+    except InputError:
+        raise
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio/Eigen failures
         diverged, t_div, reason = True, k * Ts, f"{type(exc).__name__}: {exc}"
     finally:
         if bar is not None:
             bar.close()
-    result = _assemble(plant, controller, Ts, n, Q, V, Qm, Vm, TC, TA, internals, limits)
+    result = _assemble(plant, controller, Ts, n, Q, V, Qm, Vm, TC, TA, TH, internals, limits)
     result.info.update(
         controller=repr(controller),
         friction=bool(friction),
@@ -335,7 +449,9 @@ def simulate(
         velocity=velocity,
         noise_std=None if noise_std is None else np.asarray(noise_std).tolist(),
         seed=seed,
-        substeps=int(substeps),
+        substeps="auto" if substeps is None else int(substeps),
+        rk4_steps=int(rk4_steps),
+        max_substeps=int(n_max),
         wall_time=time.perf_counter() - wall0,
     )
     if diverged:
@@ -366,25 +482,34 @@ def _assemble(
     Vm: FloatArray,
     TC: FloatArray,
     TA: FloatArray,
-    internals: dict[str, list[FloatArray]],
+    TH: FloatArray | None,
+    internals: dict[str, FloatArray],
     limits: FloatArray | None,
 ) -> SimulationResult:
     """Cut the arrays to n samples and add ϑ(q), e_r, y and the distance at the true state."""
     field = controller.field
     Q, V = Q[:n], V[:n]
-    theta = np.empty_like(V)
-    Y = np.empty((n, plant.task_dim))
     tf = field.task_field()
     has_d = tf is not None and tf.has_attractor()
     dist = np.full(n, np.nan)
+    Y = np.empty((n, plant.task_dim))
     model, data, fid, ax = plant.model, plant.data, plant.ee_frame_id, plant._axes
+    fk, ufp = pin.forwardKinematics, pin.updateFramePlacement
     for i in range(n):
-        theta[i] = field._velocity(Q[i])
-        pin.framesForwardKinematics(model, data, Q[i])
-        Y[i] = data.oMf[fid].translation[ax]
-        if has_d:
-            assert tf is not None
-            dist[i] = tf.distance(Y[i])
+        fk(model, data, Q[i])
+        Y[i] = ufp(model, data, fid).translation[ax]
+    if has_d:
+        assert tf is not None
+        distance = tf.distance
+        for i in range(n):
+            dist[i] = distance(Y[i])
+    if TH is not None:
+        theta = TH[:n].copy()
+    else:
+        theta = np.empty_like(V)
+        velocity = field._velocity
+        for i in range(n):
+            theta[i] = velocity(Q[i])
     return SimulationResult(
         t=np.arange(n, dtype=float) * Ts,
         q=Q.copy(),
@@ -399,6 +524,6 @@ def _assemble(
         distance=dist,
         sample_time=Ts,
         torque_limits=np.full(plant.nv, np.inf) if limits is None else limits.copy(),
-        internals={k: np.asarray(v[:n]) for k, v in internals.items()},
+        internals={k: v[:n].copy() for k, v in internals.items()},
         robot_name=plant.name,
     )
