@@ -19,18 +19,18 @@ _F64 = np.dtype(np.float64)
 def _fast_vector(x: Any, n: int, name: str, meaning: str) -> FloatArray:
     """``vector(x, n, name)`` with a cheap path for a finite float64 (n,) ndarray.
 
-    x·x is finite exactly when every entry is finite, unless it overflows
-    (|x| > 1e154); NaN, infinity and overflow all fall through to the full
+    The correctly rounded sum ``math.fsum`` is finite exactly when every entry
+    is finite, unless the sum overflows (it then raises, as it does for
+    +inf + −inf); NaN, infinity and overflow all fall through to the full
     check, which raises or accepts as :func:`vfc_pin._checks.vector` does.
+    No floating-point warnings either way.
     """
-    if (
-        type(x) is np.ndarray
-        and x.dtype is _F64
-        and x.ndim == 1
-        and x.shape[0] == n
-        and math.isfinite(x.dot(x))
-    ):
-        return x
+    if type(x) is np.ndarray and x.dtype is _F64 and x.ndim == 1 and x.shape[0] == n:
+        try:
+            if math.isfinite(math.fsum(x)):
+                return x
+        except (OverflowError, ValueError):
+            pass
     return vector(x, n, name, meaning)
 
 
