@@ -11,8 +11,10 @@ Cases:
           null-space field, RobustVFC with φ̄ = g + C v from the model, T_s = 1 ms
           (1 kHz), 20 s; friction, torque limits, backward-difference velocity.
 
-Figures (each the minimum over ``--repeat`` runs):
-  RTF        simulated time / wall time.
+Figures (each the minimum over ``--repeat`` runs; times are the process's CPU time,
+``time.process_time``, which on a busy machine is much steadier than wall time; on an
+idle machine they agree since the simulator is single-threaded; ``--wall`` uses wall time):
+  RTF        simulated time / time.
   per sample wall time / number of samples.
   bare       the Pinocchio calls one closed-loop sample needs, timed in the same run
              with the same Python call overhead but nothing else: the controller's
@@ -38,6 +40,9 @@ import vfc_pin as vfc
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: CPU time of this process: on a shared machine it is far steadier than wall time,
+#: and on an idle one the two agree (the simulator is single-threaded)
+clock = time.process_time
 
 
 def paper_case(duration: float):
@@ -92,7 +97,7 @@ def bare_per_sample(robot: vfc.Robot, q: np.ndarray, v: np.ndarray, rk4_per_samp
         pin.getFrameJacobianTimeVariation,
         pin.computeFrameJacobian,
     )
-    t0 = time.perf_counter()
+    t0 = clock()
     for _ in range(n):
         jtv(model, data, q, v)
         ufp(model, data, fid)
@@ -101,17 +106,17 @@ def bare_per_sample(robot: vfc.Robot, q: np.ndarray, v: np.ndarray, rk4_per_samp
         cfj(model, data, q, fid, LWA)
     for _ in range(n_aba):
         aba(model, data, q, v, tau)
-    return (time.perf_counter() - t0) / n
+    return (clock() - t0) / n
 
 
 def controller_per_sample(ctrl, res: vfc.SimulationResult) -> float:
     qm, vm = res.q_measured, res.v_measured
     ctrl.reset(qm[0], vm[0])
     step = ctrl._step
-    t0 = time.perf_counter()
+    t0 = clock()
     for k in range(len(res)):
         step(qm[k], vm[k])
-    return (time.perf_counter() - t0) / len(res)
+    return (clock() - t0) / len(res)
 
 
 def run(name: str, case, repeat: int) -> dict:
@@ -119,9 +124,9 @@ def run(name: str, case, repeat: int) -> dict:
     walls = []
     res = None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         res = vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, **opts)
-        walls.append(time.perf_counter() - t0)
+        walls.append(clock() - t0)
     assert res is not None and not res.diverged, res
     n = len(res)
     wall = min(walls)
@@ -150,12 +155,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="runs per case (the minimum is reported)")
     ap.add_argument("--quick", action="store_true", help="5 s of simulated time instead of 20 s")
     ap.add_argument("--case", choices=("paper", "panda", "all"), default="all")
+    ap.add_argument("--wall", action="store_true", help="wall time instead of CPU time")
     args = ap.parse_args()
+    if args.wall:
+        global clock
+        clock = time.perf_counter
     duration = 5.0 if args.quick else 20.0
     print(f"# {platform.python_implementation()} {platform.python_version()}, pinocchio {pin.__version__}, ")
     print(f"# numpy {np.__version__}, {platform.machine()}, vfc_pin {vfc.__version__}")
     hdr = (
-        f"{'case':6s} {'nv':>2s} {'T_s':>7s} {'sim s':>5s} {'wall s':>7s} {'RTF':>7s} {'us/sample':>9s} "
+        f"{'case':6s} {'nv':>2s} {'T_s':>7s} {'sim s':>5s} {'time s':>7s} {'RTF':>7s} {'us/sample':>9s} "
         f"{'RK4/smp':>7s} {'bare us':>7s} {'ratio':>6s} {'ctrl us':>7s}"
     )
     print(hdr)

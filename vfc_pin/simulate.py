@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -88,7 +89,12 @@ class _Plant:
         total = float(np.sum(self.coulomb_rate))
         if self.adaptive and budget >= total:
             self.adaptive = False
-        self.u_flat = self.vs * math.acosh(math.sqrt(total / budget)) if self.adaptive else 0.0
+        if not self.adaptive:
+            self.u_flat = 0.0
+        elif budget > 0.0:
+            self.u_flat = self.vs * math.acosh(math.sqrt(total / budget))
+        else:
+            self.u_flat = math.inf
 
     def steps(self, v: FloatArray, a: FloatArray) -> int:
         """RK4 steps for the next sample from the speed v and acceleration a at its start."""
@@ -106,22 +112,35 @@ class _Plant:
         """q̈ by ABA with τ − τ_f(v)."""
         if self.has_friction:
             tau = tau - self.Fv * v - self.Fc * np.tanh(v * self.ivs)
-        return pin.aba(self.model, self.data, q, v, tau)
+        return np.asarray(pin.aba(self.model, self.data, q, v, tau))
 
-    def rk4(
-        self, q: FloatArray, v: FloatArray, tau: FloatArray, a1: FloatArray, h: float, n: int
-    ) -> tuple[FloatArray, FloatArray]:
-        """n classical RK4 steps of size h under the held torque; a1 = q̈(q, v, τ) is given."""
-        model, data = self.model, self.data
-        hh, h6 = 0.5 * h, h / 6.0
+    def advancer(self) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
+        """The function (q, v, τ) -> (q, v, steps) that integrates one sample under the held τ.
+
+        Classical RK4 on (q, q̇), ``steps()`` steps of h = T_s / steps; on a
+        configuration manifold (nq != nv) the position updates are q ⊕ (h · velocity).
+        Everything the stages need is bound here once (the hot path of the simulator).
+        """
+        model, data, aba, integrate, tanh = self.model, self.data, pin.aba, pin.integrate, np.tanh
+        Fv, Fc, ivs, Ts, steps = self.Fv, self.Fc, self.ivs, self.Ts, self.steps
+        acc: Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
         if self.has_friction:
-            acc = self.accel
+
+            def acc(q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
+                return aba(model, data, q, v, tau - Fv * v - Fc * tanh(v * ivs))
+
         else:
 
             def acc(q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
-                return pin.aba(model, data, q, v, tau)
+                return aba(model, data, q, v, tau)
 
-        if self.vector_space:
+        def advance_vector(
+            q: FloatArray, v: FloatArray, tau: FloatArray
+        ) -> tuple[FloatArray, FloatArray, int]:
+            a1 = acc(q, v, tau)
+            n = steps(v, a1)
+            h = Ts / n
+            hh, h6 = 0.5 * h, h / 6.0
             for i in range(n):
                 if i:
                     a1 = acc(q, v, tau)
@@ -133,20 +152,29 @@ class _Plant:
                 a4 = acc(q + h * v3, v4, tau)
                 q = q + h6 * (v + v4 + 2.0 * (v2 + v3))
                 v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
-            return q, v
-        integrate = pin.integrate
-        for i in range(n):  # on the configuration manifold: q ⊕ (h · velocity)
-            if i:
-                a1 = acc(q, v, tau)
-            v2 = v + hh * a1
-            a2 = acc(integrate(model, q, hh * v), v2, tau)
-            v3 = v + hh * a2
-            a3 = acc(integrate(model, q, hh * v2), v3, tau)
-            v4 = v + h * a3
-            a4 = acc(integrate(model, q, h * v3), v4, tau)
-            q = integrate(model, q, h6 * (v + v4 + 2.0 * (v2 + v3)))
-            v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
-        return q, v
+            return q, v, n
+
+        def advance_manifold(
+            q: FloatArray, v: FloatArray, tau: FloatArray
+        ) -> tuple[FloatArray, FloatArray, int]:
+            a1 = acc(q, v, tau)
+            n = steps(v, a1)
+            h = Ts / n
+            hh, h6 = 0.5 * h, h / 6.0
+            for i in range(n):
+                if i:
+                    a1 = acc(q, v, tau)
+                v2 = v + hh * a1
+                a2 = acc(integrate(model, q, hh * v), v2, tau)
+                v3 = v + hh * a2
+                a3 = acc(integrate(model, q, hh * v2), v3, tau)
+                v4 = v + h * a3
+                a4 = acc(integrate(model, q, h * v3), v4, tau)
+                q = integrate(model, q, h6 * (v + v4 + 2.0 * (v2 + v3)))
+                v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
+            return q, v, n
+
+        return advance_vector if self.vector_space else advance_manifold
 
 
 class _Sensor:
@@ -372,8 +400,7 @@ def simulate(
     k = n = 0  # n: samples fully recorded
     rk4_steps = n_max = 0
     step = controller._step
-    accel = model.accel
-    rk4, steps = model.rk4, model.steps
+    advance = model.advancer()
     isfinite = math.isfinite
     speed2 = divergence_speed**2
     wall0 = time.perf_counter()
@@ -411,9 +438,7 @@ def simulate(
                 break
             if k == N - 1:
                 break
-            a1 = accel(q, v, tau)
-            ns = steps(v, a1)
-            q, v = rk4(q, v, tau, a1, Ts / ns, ns)
+            q, v, ns = advance(q, v, tau)
             rk4_steps += ns
             n_max = max(n_max, ns)
             # Fast path: |v|² <= speed² implies max |v_i| <= speed (and finite).
