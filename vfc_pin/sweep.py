@@ -67,6 +67,9 @@ TRAILING_COLUMNS = ("error", "ok", "wall_time")
 #: Suffix given to a metric whose name is also a parameter's (e.g. ``duration``).
 COLLISION_SUFFIX = "_result"
 
+#: Modules the forkserver imports before forking workers (saves each worker ~1 s of imports).
+_PRELOAD = ("vfc_pin", "vfc_pin.studies", "yourdfpy", "pandas")
+
 _DASK_SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")
 
 
@@ -386,10 +389,15 @@ def _run_pool(
     the points that had not started go to a fresh pool.
     """
     ctx = mp.get_context(context)
+    if context == "forkserver":
+        # Workers fork from a server that has already imported these (once per
+        # interpreter: no effect if the server is running already).
+        ctx.set_forkserver_preload(["__main__", *_PRELOAD])
     n_total = max(job.index for job in jobs) + 1
     status = ctx.Array("b", n_total, lock=False)
     results: dict[int, dict[str, Any]] = {}
-    pending, suspects = list(jobs), list[_Job]()
+    pending: list[_Job] = list(jobs)
+    suspects: list[_Job] = []
     while pending or suspects:
         if pending:
             batch, workers, isolated = pending, min(max_workers, len(pending)), False
@@ -423,9 +431,24 @@ def _run_pool(
             raise
         pool.shutdown(wait=True)
         pending = []
+        started = [job for job in broken if status[job.index] != 0]
+        if broken and not started and len(broken) == len(batch):
+            # Not one point started: the workers die at start-up, retrying cannot help.
+            startup = RuntimeError(_STARTUP_FAILURE)
+            for job in broken:
+                _record(results, job.index, _infra_error(startup, ""), bar)
+            warnings.warn(_STARTUP_FAILURE, RuntimeWarning, stacklevel=3)
+            broken = []
         for job in sorted(broken, key=lambda j: j.index):
             (suspects if status[job.index] == 1 else pending).append(job)
     return results
+
+
+_STARTUP_FAILURE = (
+    "the sweep's worker processes exited before running any point; if make_run comes from a script, "
+    "put the script's code under `if __name__ == '__main__':` (workers import the script), and check "
+    "that the workers can import make_run's module; executor='serial' runs without workers"
+)
 
 
 def _run_dask(
