@@ -131,31 +131,50 @@ FLAGS = [
 ]
 
 
-def run_chromium(exe, jobs, tmp_path, budget_ms=4000, timeout=120.0):
-    """Screenshot each (url, png) in parallel; returns each page's DOM after the scripts ran."""
-    procs = []
-    for i, (url, png) in enumerate(jobs):
-        cmd = [
-            exe,
-            *FLAGS,
-            f"--user-data-dir={tmp_path / f'profile{i}'}",
-            f"--virtual-time-budget={budget_ms}",
-        ]
-        cmd += [f"--screenshot={png}", "--dump-dom", url]
-        procs.append(
-            subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, start_new_session=True)
-        )
-    doms = []
-    try:
-        for p in procs:
-            out, _ = p.communicate(timeout=timeout)
-            doms.append(out.decode("utf-8", "replace"))
-    finally:
-        for p in procs:  # chromium's helpers are in the session we started
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.killpg(p.pid, signal.SIGKILL)
-    for (url, png), p in zip(jobs, procs, strict=True):
-        assert p.returncode == 0, f"chromium failed on {url}"
+def _chromium_cmd(exe, url, png, profile, budget_ms):
+    return [
+        exe, *FLAGS, f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}",
+        f"--screenshot={png}", "--dump-dom", url,
+    ]  # fmt: skip
+
+
+def _kill_session(p):
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(p.pid, signal.SIGKILL)  # chromium's helpers are in the session we started
+    p.wait()
+
+
+def run_chromium(exe, jobs, tmp_path, budget_ms=4000, timeout=60.0, attempts=2):
+    """Screenshot each (url, png) in parallel; returns each page's DOM after the scripts ran.
+
+    A run that hangs (seen rarely under heavy load) is killed and retried once.
+    """
+    doms = [None] * len(jobs)
+    todo = list(range(len(jobs)))
+    for attempt in range(attempts):
+        procs = {}
+        for i in todo:
+            url, png = jobs[i]
+            cmd = _chromium_cmd(exe, url, png, tmp_path / f"profile{i}_{attempt}", budget_ms)
+            procs[i] = subprocess.Popen(
+                cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, start_new_session=True
+            )
+        hung = []
+        for i, p in procs.items():
+            try:
+                out, _ = p.communicate(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                hung.append(i)
+            else:
+                doms[i] = out.decode("utf-8", "replace")
+                assert p.returncode == 0, f"chromium failed on {jobs[i][0]}"
+            finally:
+                _kill_session(p)
+        todo = hung
+        if not todo:
+            break
+    assert not todo, f"chromium hung {attempts} times on {[jobs[i][0] for i in todo]}"
+    for url, png in jobs:
         assert Path(png).is_file(), f"no screenshot of {url} (page did not load?)"
     return doms
 
@@ -468,6 +487,33 @@ def test_live_server_listens_only_on_loopback(arm, arm_field, no_servers, capsys
     pids = [s.pid for s in viz.servers()]
     viz.close_all()
     assert not any(psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE for p in pids)
+
+
+def _free_port(start):
+    for port in range(start, start + 200):
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) != 0:
+                return port
+    raise RuntimeError("no free port")
+
+
+def test_port_conflicts_are_avoided_and_ports_released(arm, no_servers):
+    # someone else holds the first port meshcat would try: the viewer takes the next one
+    busy = _free_port(7000)
+    with socket.socket() as blocker:
+        blocker.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # the port may be in TIME_WAIT
+        blocker.bind(("127.0.0.1", busy))
+        blocker.listen()
+        v = viz.show(arm, new_server=True)
+        port = int(v.url.split(":")[2].split("/")[0])
+        assert port != busy
+        assert urllib.request.urlopen(v.url, timeout=10).status == 200
+    v.close()
+    assert viz.servers() == []
+    with socket.socket() as s:  # closing the viewer released its port (nobody listens on it)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as servers do: TIME_WAIT is fine
+        s.bind(("127.0.0.1", port))
+        s.listen()
 
 
 def test_live_replay_sets_the_animation(arm, arm_result, arm_field, no_servers):

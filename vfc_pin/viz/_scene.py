@@ -214,18 +214,23 @@ class Scene:
         lo, hi = robot_pts.min(axis=0), robot_pts.max(axis=0)
         self.size = max(float(np.linalg.norm(hi - lo)), 0.2)
         extra: list[FloatArray | None] = []
-        radius = max(0.0035 * self.size, 0.001)
+        radius = max(0.005 * self.size, 0.001)
         if ov.curve:
             extra.append(self._draw_curve(radius))
         if ov.trace and ee_path is not None and len(ee_path) >= 2:
             step = max(1, len(ee_path) // 3000)
             pts = ee_path[::step]
             try:
-                v, f = geo.tube_mesh(pts, 0.8 * radius, closed=False)
+                v, f = geo.tube_mesh(pts, 0.35 * radius, closed=False)
             except ValueError:
                 pass  # the end effector did not move
             else:
-                self._mesh(TRACE, v, f, ov.color("trace"))
+                # Thinner than the curve and drawn on top (no depth test): where the arm
+                # tracks the curve, a green core runs inside the magenta tube.
+                mat = mg.MeshBasicMaterial(
+                    color=ov.color("trace"), transparent=True, opacity=1.0, depthTest=False
+                )
+                self.vis[TRACE].set_object(mg.TriangularMeshGeometry(v, f), mat)
                 extra.append(pts)
         if ov.arrows:
             extra.append(self._draw_arrows())
