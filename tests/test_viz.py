@@ -340,6 +340,9 @@ def test_replay_runs_at_real_speed(arm, arm_result, arm_field):
         assert anim["fps"] == fps
         last = anim["tracks"][0]["keys"][-1]["time"] / fps  # playback seconds
         assert abs(last - arm_result.duration / speed) <= 1.0 / fps
+        assert rec.animation["options"] == {"play": True, "repetitions": 1}
+    rec = viz.record(arm_result, arm, arm_field, autoplay=False, loop=True)
+    assert rec.animation["options"] == {"play": False, "repetitions": float("inf")}
 
 
 # ---------------------------------------------------------------- the exported file
@@ -421,6 +424,11 @@ def test_other_bad_input(arm, arm_result, panda_circle, tmp_path):
         viz.show(arm, [0.0, 0.0, 0.0])
     with pytest.raises(InputError, match="height"):
         viz.notebook_html(arm_result, arm, height=10)
+    with pytest.raises(InputError, match="field has dimension 3"):
+        viz.show(arm, field=panda_circle)
+    with pytest.raises(InputError, match="fps"):
+        viz.replay(arm_result, arm, fps=-1)
+    assert viz.servers() == []  # bad input fails before a server starts
 
 
 def test_meshcat_missing_is_an_optional_dependency_error(arm, arm_result, monkeypatch):
@@ -447,9 +455,12 @@ def test_diverged_tail_is_dropped_with_a_warning(arm, arm_result):
     bad = SimulationResult(**{k: np.array(getattr(arm_result, k)) for k in arm_result._ARRAYS},
                            sample_time=0.0025)  # fmt: skip
     bad.q[-10:] = np.nan
-    with pytest.warns(UserWarning, match="non-finite"):
+    with pytest.warns(UserWarning, match="non-finite") as w:
         rec = viz.record(bad, arm)
-    assert rec.animation is not None
+    assert len(w) == 1 and rec.animation is not None
+    bad.q[0] = np.nan
+    with pytest.raises(InputError, match="starts with a non-finite"):
+        viz.record(bad, arm)
 
 
 # ---------------------------------------------------------------- the live viewer

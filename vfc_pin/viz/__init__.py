@@ -154,9 +154,16 @@ def _overlays(
     )
 
 
+def _rates(speed: Any, fps: Any) -> tuple[float, float]:
+    return (
+        positive_scalar(speed, "speed", "simulated seconds per second"),
+        positive_scalar(fps, "fps", "frames per second"),
+    )
+
+
 def _draw_result(
     vis: Any,
-    result: Any,
+    data: tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None],
     robot: Robot,
     field: Any,
     overlays: Any,
@@ -166,12 +173,10 @@ def _draw_result(
     play: bool,
     loop: bool,
 ) -> Any:
-    """Build the scene of a result on ``vis`` and set its animation; returns the Scene."""
+    """Build the scene of checked result arrays (t, q, v, ϑ) on ``vis`` and animate it; returns the Scene."""
     from ._scene import Scene, resample
 
-    t, q, v, theta = _check_result(result, robot)
-    speed = positive_scalar(speed, "speed", "simulated seconds per second")
-    fps = positive_scalar(fps, "fps", "frames per second")
+    t, q, v, theta = data
     sc = Scene(vis, robot, field, overlays)
     frames = resample(robot.model, t, q, v, theta, fps, speed)
     if frames.theta is None and sc.joint_field is not None:  # the result lacks ϑ: evaluate the field
@@ -219,7 +224,8 @@ def record(
         ``animated_paths()``, ``commands()``.
     """
     robot = _check_robot(robot)
-    _check_result(result, robot)
+    data = _check_result(result, robot)
+    speed, fps = _rates(speed, fps)
     _require_meshcat("vfc_pin.viz.export_html")
     import meshcat
 
@@ -228,7 +234,7 @@ def record(
     ov = _overlays(curve, trace, arrows, velocities, grid, velocity_scale, colors)
     rec = SceneRecorder()
     vis = meshcat.Visualizer(window=rec)
-    _draw_result(vis, result, robot, field, ov, speed, fps, camera, autoplay, loop)
+    _draw_result(vis, data, robot, field, ov, speed, fps, camera, autoplay, loop)
     return rec
 
 
@@ -403,9 +409,10 @@ def show(
     vv = None if v is None else robot.check_v(v)
     _require_meshcat("vfc_pin.viz.show")
     from ._live import LiveViewer, server
-    from ._scene import Scene
+    from ._scene import Scene, split_field
 
     ov = _overlays(curve, False, arrows, velocities, grid, velocity_scale, colors)
+    split_field(field, robot)  # a bad field fails before a server starts
     srv = server(new=new_server)
     _clear_animation(srv.vis)
     sc = Scene(srv.vis, robot, field, ov)
@@ -454,14 +461,17 @@ def replay(
         OptionalDependencyError: meshcat is not installed.
     """
     robot = _check_robot(robot)
-    _check_result(result, robot)
+    data = _check_result(result, robot)
+    speed, fps = _rates(speed, fps)
     _require_meshcat("vfc_pin.viz.replay")
     from ._live import LiveViewer, server
+    from ._scene import split_field
 
     ov = _overlays(curve, trace, arrows, velocities, grid, velocity_scale, colors)
+    split_field(field, robot)  # a bad field fails before a server starts
     srv = server(new=new_server)
     _clear_animation(srv.vis)
-    sc = _draw_result(srv.vis, result, robot, field, ov, speed, fps, camera, play, loop)
+    sc = _draw_result(srv.vis, data, robot, field, ov, speed, fps, camera, play, loop)
     srv.scene = sc
     viewer = LiveViewer(srv, sc)
     if open_browser:
