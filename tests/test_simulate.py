@@ -404,8 +404,8 @@ def test_step_rule(arm):
     plant.plan(TS, None)
     assert plant.adaptive and plant.n_min == 1
     fast, still = np.array([0.5, -0.4]), np.zeros(2)
-    assert plant.steps(fast, np.zeros(2)) == 1
-    n0 = plant.steps(still, np.zeros(2))
+    assert plant.steps(Q0, fast, np.zeros(2)) == 1
+    n0 = plant.steps(Q0, still, np.zeros(2))
     assert 5 <= n0 <= 10
     lam = float(
         np.max(
@@ -416,10 +416,10 @@ def test_step_rule(arm):
         ).real
     )
     assert n0 * SIM._STIFF_STEP / TS >= lam  # h λ <= 0.5 at the worst speed
-    assert plant.steps(np.array([0.5, 0.01]), np.zeros(2)) > 1
+    assert plant.steps(Q0, np.array([0.5, 0.01]), np.zeros(2)) > 1
     # a fast joint that will cross zero within the sample counts as slow
-    crossing = plant.steps(np.array([0.5, 0.03]), np.array([0.0, -20.0]))
-    assert crossing == plant.steps(np.array([0.5, 0.0]), np.zeros(2)) > 1
+    crossing = plant.steps(Q0, np.array([0.5, 0.03]), np.array([0.0, -20.0]))
+    assert crossing == plant.steps(Q0, np.array([0.5, 0.0]), np.zeros(2)) > 1
     plain = SIM._Plant(arm, False, 0.02)
     plain.plan(0.01, None)
-    assert not plain.adaptive and plain.steps(still, still) == 4  # at most 2.5 ms per step
+    assert not plain.adaptive and plain.steps(Q0, still, still) == 4  # at most 2.5 ms per step

@@ -30,6 +30,8 @@ from .robot import COULOMB_WIDTH, Robot
 _STIFF_STEP = 0.5
 #: longest RK4 step [s] outside the friction's stiff band
 _MAX_STEP = 2.5e-3
+#: margin on M(q)⁻¹ taken at the start of a sample, for q's motion within it
+_Q_DRIFT = 1.05
 #: controllers whose ``_step`` stores ϑ(q) of the q it was given in ``desired_velocity``
 _STORES_THETA = (RobustVFC._step, PIVFC._step, InverseDynamicsVFC._step)
 
@@ -39,13 +41,14 @@ class _Plant:
 
     Step-size control: the friction Jacobian ∂τ_f/∂q̇ = D(q̇) = diag(F_v +
     (F_c / v_s) sech²(q̇ / v_s)) makes q̈ = M⁻¹(…) stiff near q̇_i = 0, with
-    rates the eigenvalues of D^½ M⁻¹ D^½, bounded by its trace Σ d_i (M⁻¹)_ii
-    ≤ Σ d_i m_i, m_i = 1.2 max_q (M⁻¹)_ii over sampled configurations. Each
-    sample gets n = max(n_min, ⌈T_s λ / 0.5⌉) RK4 steps, λ from d at the
-    smallest speed each joint can reach within the sample, |q̇_i| − 2 T_s |q̈_i|.
-    Far from q̇ = 0 this is n_min (one step per 2.5 ms); near it, as many as
-    the global bound (h λ ≤ 0.5 keeps RK4's damping of the fast mode within
-    5e-4 of exp(h λ)).
+    rates the eigenvalues of D^½ M⁻¹ D^½, at most its trace
+    λ = Σ d_i (M⁻¹)_ii. Each sample gets n = max(n_min, ⌈T_s λ / 0.5⌉) RK4
+    steps (h λ ≤ 0.5 keeps RK4's damping of the fast mode within 5e-4 of
+    exp(−h λ)), with d taken at the smallest speed each joint can reach
+    within the sample, |q̇_i| − 2 T_s |q̈_i|, and M⁻¹ at the sample's start
+    (× 1.05). Where every joint is far from q̇ = 0 — beyond the speed at which
+    even the global bound m_i = 1.2 max_q (M⁻¹)_ii (sampled) gives n_min —
+    M⁻¹ is not needed and n = n_min: one step per 2.5 ms.
     """
 
     def __init__(self, robot: Robot, friction: bool, coulomb_width: float) -> None:
@@ -96,16 +99,18 @@ class _Plant:
         else:
             self.u_flat = math.inf
 
-    def steps(self, v: FloatArray, a: FloatArray) -> int:
-        """RK4 steps for the next sample from the speed v and acceleration a at its start."""
+    def steps(self, q: FloatArray, v: FloatArray, a: FloatArray) -> int:
+        """RK4 steps for the next sample from the state (q, v) and acceleration a at its start."""
         if not self.adaptive:
             return self.n_fixed
         reach = self.reach_gain * np.abs(a)  # how far q̇ can move within the sample, with margin 2
         u = np.abs(v) - reach
-        if float(u.min()) >= self.u_flat:
+        if float(u.min()) >= self.u_flat:  # every joint on the flat part of tanh
             return self.n_min
         t = np.tanh(np.maximum(u, 0.0) * self.ivs)
-        lam = self.lam_viscous + float(self.coulomb_rate @ (1.0 - t * t))
+        d = self.Fv + self.Fc * self.ivs * (1.0 - t * t)  # worst ∂τ_f/∂q̇ within the sample
+        minv = np.diag(pin.computeMinverse(self.model, self.data, q))
+        lam = _Q_DRIFT * float(d @ minv)  # trace of D^½ M⁻¹ D^½ >= its largest eigenvalue
         return max(self.n_min, math.ceil(lam * self.Ts_stiff - 1e-9))
 
     def accel(self, q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
@@ -138,7 +143,7 @@ class _Plant:
             q: FloatArray, v: FloatArray, tau: FloatArray
         ) -> tuple[FloatArray, FloatArray, int]:
             a1 = acc(q, v, tau)
-            n = steps(v, a1)
+            n = steps(q, v, a1)
             h = Ts / n
             hh, h6 = 0.5 * h, h / 6.0
             for i in range(n):
@@ -158,7 +163,7 @@ class _Plant:
             q: FloatArray, v: FloatArray, tau: FloatArray
         ) -> tuple[FloatArray, FloatArray, int]:
             a1 = acc(q, v, tau)
-            n = steps(v, a1)
+            n = steps(q, v, a1)
             h = Ts / n
             hh, h6 = 0.5 * h, h / 6.0
             for i in range(n):
@@ -517,12 +522,13 @@ def _assemble(
     tf = field.task_field()
     has_d = tf is not None and tf.has_attractor()
     dist = np.full(n, np.nan)
-    Y = np.empty((n, plant.task_dim))
-    model, data, fid, ax = plant.model, plant.data, plant.ee_frame_id, plant._axes
+    Y3 = np.empty((n, 3))
+    model, data, fid = plant.model, plant.data, plant.ee_frame_id
     fk, ufp = pin.forwardKinematics, pin.updateFramePlacement
     for i in range(n):
         fk(model, data, Q[i])
-        Y[i] = ufp(model, data, fid).translation[ax]
+        Y3[i] = ufp(model, data, fid).translation
+    Y = np.ascontiguousarray(Y3[:, plant._axes])
     if has_d:
         assert tf is not None
         distance = tf.distance
