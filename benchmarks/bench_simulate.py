@@ -23,13 +23,16 @@ idle machine they agree since the simulator is single-threaded; ``--wall`` uses 
              step (the run's mean number of RK4 steps per sample), and the
              recorder's computeFrameJacobian at the true state.
   ratio      per sample / bare: how much the simulator costs over its Pinocchio floor.
-  controller the controller's ``step`` alone per sample (replayed on the run's
+  controller the controller's ``_step`` alone per sample (replayed on the run's
              measured states), to show which part dominates.
+  sim        per sample − controller: what the simulator itself adds (plant
+             integration, sensors, recording, ϑ(q) and distance at the true state).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import time
 
@@ -161,11 +164,14 @@ def main() -> None:
         global clock
         clock = time.perf_counter
     duration = 5.0 if args.quick else 20.0
-    print(f"# {platform.python_implementation()} {platform.python_version()}, pinocchio {pin.__version__}, ")
-    print(f"# numpy {np.__version__}, {platform.machine()}, vfc_pin {vfc.__version__}")
+    print(
+        f"# {platform.python_implementation()} {platform.python_version()}, pinocchio {pin.__version__}, "
+        f"numpy {np.__version__}, {platform.machine()}, {os.cpu_count()} CPUs, "
+        f"{'wall' if args.wall else 'CPU'} time, min of {args.repeat}"
+    )
     hdr = (
         f"{'case':6s} {'nv':>2s} {'T_s':>7s} {'sim s':>5s} {'time s':>7s} {'RTF':>7s} {'us/sample':>9s} "
-        f"{'RK4/smp':>7s} {'bare us':>7s} {'ratio':>6s} {'ctrl us':>7s}"
+        f"{'RK4/smp':>7s} {'bare us':>7s} {'ratio':>6s} {'ctrl us':>7s} {'sim us':>6s} {'sim/bare':>8s}"
     )
     print(hdr)
     cases = []
@@ -178,7 +184,8 @@ def main() -> None:
         print(
             f"{r['case']:6s} {r['nv']:2d} {r['Ts']:7.4f} {r['duration']:5.1f} {r['wall']:7.3f} "
             f"{r['rtf']:7.1f} {r['per_sample_us']:9.1f} {r['rk4_per_sample']:7.2f} {r['bare_us']:7.1f} "
-            f"{r['ratio']:6.2f} {r['controller_us']:7.1f}"
+            f"{r['ratio']:6.2f} {r['controller_us']:7.1f} {r['per_sample_us'] - r['controller_us']:6.1f} "
+            f"{(r['per_sample_us'] - r['controller_us']) / r['bare_us']:8.2f}"
         )
 
 
