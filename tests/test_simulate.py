@@ -109,7 +109,7 @@ def test_matches_tight_reference_with_friction(arm, circle):
     assert 1.0 < res.info["rk4_steps"] / (len(res) - 1) < 3.0
     assert res.info["max_substeps"] >= 5
     err = np.max(np.abs(res.q - ref))
-    assert err < 2e-7, err  # measured 2.8e-8 rad (fixed 7 steps: 1.8e-9 rad)
+    assert err < 2e-7, err  # measured 4.4e-8 rad (fixed 7 steps: 1.8e-9 rad)
 
 
 def test_energy_conserved_without_torque_and_friction(arm):
@@ -129,7 +129,7 @@ def test_halving_the_step_changes_no_metric(arm, circle):
     assert metrics_close(m[7], m[14]) < 1e-6  # measured 2.9e-8
     # the adaptive rule (at most 7 steps) against twice the finest step everywhere
     assert s[None].info["max_substeps"] <= 7
-    assert metrics_close(m[None], m[14]) < 1e-5  # measured 2.9e-7
+    assert metrics_close(m[None], m[14]) < 1e-5  # measured 5.9e-7
     assert np.max(np.abs(s[None].q - s[14].q)) < 1e-7
 
 
