@@ -113,12 +113,6 @@ class _Plant:
         lam = _Q_DRIFT * float(d @ minv)  # trace of D^½ M⁻¹ D^½ >= its largest eigenvalue
         return max(self.n_min, math.ceil(lam * self.Ts_stiff - 1e-9))
 
-    def accel(self, q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
-        """q̈ by ABA with τ − τ_f(v)."""
-        if self.has_friction:
-            tau = tau - self.Fv * v - self.Fc * np.tanh(v * self.ivs)
-        return np.asarray(pin.aba(self.model, self.data, q, v, tau))
-
     def advancer(self) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
         """The function (q, v, τ) -> (q, v, steps) that integrates one sample under the held τ.
 
@@ -311,9 +305,14 @@ def simulate(
     By default the number of steps per sample adapts to the friction's
     local stiffness (see ``_Plant``): one step per 2.5 ms where the smooth
     Coulomb term is flat, and enough that h · stiffness <= 0.5 where some
-    joint's speed is near zero, so that halving the step changes the
-    reported metrics by far less than their printed digits (tests/test_simulate.py).
-    ``substeps=n`` fixes n steps per sample instead.
+    joint's speed is near zero. On the paper's arm this agrees with a
+    tight solve_ivp integration to ~4e-11 rad (no friction) and ~4e-8 rad
+    (friction) over 5 s, and halving the step changes the summary metrics by
+    < 1e-6 relative (tests/test_simulate.py). ``substeps=n`` fixes n steps
+    per sample instead. With encoder quantization a state change of 1e-10 rad
+    can flip a count, so per-sample maxima of two such runs differ at the
+    percent level whatever the integrator: that is the quantized
+    measurement's resolution, not the integration's.
 
     A run that blows up (non-finite torque or state, a joint faster than
     ``divergence_speed`` [rad/s], or a Pinocchio failure) stops, and the
