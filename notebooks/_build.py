@@ -894,6 +894,7 @@ assert 3e-3 <= e.idxmin() <= 6e-3                                   # the best �
 assert e.loc[0.004] < e.loc[0.003] < e.loc[0.0025]                  # below it the error rises again
 assert (x["unstable"] == (x.index < xi_path)).all()                 # unstable exactly below the path bound
 assert x["unstable"].any() and xi_path < xi_min                     # min_xi is safe and conservative
+assert abs(xi_path - 2.76e-3) < 5e-5 and abs(xi_min - 3.26e-3) < 5e-5   # the values quoted above
 slope = np.polyfit(np.log(x.index[x.index >= 0.006]), np.log(e[x.index >= 0.006]), 1)[0]
 assert 0.6 < slope < 1.3, slope                                     # roughly proportional
 print(f"error ∝ ξ^{slope:.2f} for ξ ≥ 6 ms; best ξ = {1e3 * e.idxmin():g} ms ({e.min():.4f} rad/s); "
