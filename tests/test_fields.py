@@ -87,7 +87,7 @@ def planar_fields():
         ("square_f", ImplicitCurve2D(sq_f, **SQ_KW), 5e-6),
         ("square_f_grad", ImplicitCurve2D(sq_f, sq_grad, **SQ_KW), 1e-6),
         ("square_f_grad_hess", ImplicitCurve2D(sq_f, sq_grad, sq_hess, clockwise=True, **SQ_KW), 1e-7),
-        ("ellipse", ellipse(EC, (EA, EB), EANG, mu=5.0, eps=1.0), 1e-7),
+        ("ellipse", ellipse(EC, (EA, EB), EANG), 1e-7),
     ]
 
 
@@ -97,7 +97,7 @@ def spatial_fields():
         ("circle_3d_reverse", circle_3d(**C3, reverse=True), 1e-7),
         (
             "ellipse_3d",
-            ellipse_3d((0.4, 0.0, 0.5), (0.2, 0.1), (0.0, 1.0, 1.0), angle=0.3, mu=5, eps=1.0),
+            ellipse_3d((0.4, 0.0, 0.5), (0.2, 0.1), (0.0, 1.0, 1.0), angle=0.3),
             1e-7,
         ),
         ("user_3d", ImplicitCurve3D(u_f1, u_f2, mu=5.0, eps=0.5, start=UC + [0.2, 0.0, 0.0]), 5e-6),
@@ -235,7 +235,7 @@ def on_curve_points():
     """(field, y) with every f_i(y) == 0.0 exactly in floating point (binary-exact data)."""
     pc = PaperCircle(center=(0.25, 0.5), radius=0.25)
     pc_cw = PaperCircle(center=(0.25, 0.5), radius=0.25, clockwise=True)
-    el = ellipse((0.0, 0.5), (0.25, 0.125), mu=5.0, eps=1.0)
+    el = ellipse((0.0, 0.5), (0.25, 0.125))
     c3 = circle_3d((0.0, 0.0, 0.5), 0.25, (0.0, 0.0, 1.0))
     c3r = circle_3d((0.0, 0.0, 0.5), 0.25, (0.0, 0.0, 1.0), reverse=True)
     return [
@@ -295,7 +295,7 @@ def test_kink_on_one_surface_only():
         yb - [0.0, 0.0, 0.5]
     )
     f1, f2 = f.levels(yb)
-    assert abs(f1) < 1e-15 and f2 > 0.005
+    assert abs(f1) < 1e-15 and f2 > 0.002  # f2 = 2r n·d with 2r = 0.5
     n1 = f._gradi(0, yb) / np.linalg.norm(f._gradi(0, yb))
     Dp, Dm = f.velocity_jacobian(yb + 1e-9 * n1), f.velocity_jacobian(yb - 1e-9 * n1)
     assert np.max(np.abs(Dp - Dm)) > 1e-3 * np.max(np.abs(Dp))
@@ -353,10 +353,10 @@ def convergence_cases():
     return [
         ("paper_circle", PaperCircle(**pc), +1, e2, np.array(pc["center"]), (0.2, 0.2)),
         ("paper_circle_cw", PaperCircle(**pc, clockwise=True), -1, e2, np.array(pc["center"]), (0.2, 0.2)),
-        ("ellipse", ellipse(EC, (EA, EB), EANG, mu=5.0, eps=1.0), +1, ell_frame, EC, (EA, EB)),
+        ("ellipse", ellipse(EC, (EA, EB), EANG), +1, ell_frame, EC, (EA, EB)),
         (
             "ellipse_cw",
-            ellipse(EC, (EA, EB), EANG, mu=5.0, eps=1.0, clockwise=True),
+            ellipse(EC, (EA, EB), EANG, clockwise=True),
             -1,
             ell_frame,
             EC,

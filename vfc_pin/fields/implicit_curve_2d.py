@@ -209,9 +209,10 @@ class ImplicitCurve2D(TaskField):
 def ellipse(
     center: Any = (0.0, 0.0), semi_axes: Any = (0.2, 0.1), angle: float = 0.0, **kw: Any
 ) -> ImplicitCurve2D:
-    """An ellipse (analytic f, ∇f, ∇²f): f = (u/a)² + (w/b)² − 1 in the rotated frame.
+    """An ellipse (analytic f, ∇f, ∇²f): f = ab((u/a)² + (w/b)² − 1) in the rotated frame.
 
-    Here f is dimensionless, so μ is dimensionless and ε is in 1/m.
+    The factor ab gives f the circle's units (m²; for a = b = r it is exactly
+    the f of (28)), so the paper's μ [m⁻²] and ε [m³] keep their meaning.
     """
     c = vector(center, 2, "center", "(2,)")
     ab = vector(semi_axes, 2, "semi_axes", "(2,)")
@@ -219,11 +220,12 @@ def ellipse(
         positive_scalar(v, nm, "m")
     ca, sa = np.cos(angle), np.sin(angle)
     Q = np.array([[ca, sa], [-sa, ca]])  # world -> ellipse frame
-    W = Q.T @ np.diag(1.0 / ab**2) @ Q  # f = (y−c)ᵀ W (y−c) − 1
+    s_ab = float(ab[0] * ab[1])
+    W = s_ab * (Q.T @ np.diag(1.0 / ab**2) @ Q)  # f = (y−c)ᵀ W (y−c) − ab
 
     def f(y: FloatArray) -> float:
         d = y - c
-        return float(d @ W @ d - 1.0)
+        return float(d @ W @ d - s_ab)
 
     def grad(y: FloatArray) -> FloatArray:
         return 2.0 * W @ (y - c)

@@ -189,27 +189,31 @@ def _frame(normal: Any, name: str) -> tuple[FloatArray, FloatArray, FloatArray]:
 def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: Any) -> ImplicitCurve3D:
     """A circle in space as sphere ∩ plane, travelled counter-clockwise about ``normal``.
 
-    f1 = |y − c|² − r² [m²] (sphere), f2 = n̂·(y − c) [m] (plane through c);
-    analytic derivatives. Pass ``reverse=True`` for clockwise.
+    f1 = |y − c|² − r² [m²] (sphere), f2 = 2r n̂·(y − c) [m²] (plane through c);
+    the factor 2r makes ‖∇f2‖ = ‖∇f1‖ on the circle, so both surfaces attract
+    alike and (28)'s μ [m⁻²], ε [m³] keep their meaning. Analytic derivatives;
+    ``reverse=True`` for clockwise.
     """
     c = vector(center, 3, "center", "(3,) [m]")
     r = positive_scalar(radius, "radius", "m")
     n, u, _ = _frame(normal, "normal")
     reverse = bool(kw.pop("reverse", False))
 
+    n2 = 2.0 * r * n
+
     def sphere(y: FloatArray) -> float:
         d = y - c
         return float(d @ d - r * r)
 
     def plane(y: FloatArray) -> float:
-        return float(n @ (y - c))
+        return float(n2 @ (y - c))
 
     # ∇f1 × ∇f2 = 2(y − c) × n̂ is clockwise about n̂; flip for counter-clockwise.
     kw.setdefault("start", c + r * u)
     kw.setdefault("name", f"circle_3d(center={c.tolist()}, radius={r:g}, normal={np.round(n, 6).tolist()})")
     return ImplicitCurve3D(
         sphere, plane,
-        grad1=lambda y: 2.0 * (y - c), grad2=lambda y: n.copy(),
+        grad1=lambda y: 2.0 * (y - c), grad2=lambda y: n2.copy(),
         hess1=lambda y: 2.0 * np.eye(3), hess2=lambda y: np.zeros((3, 3)),
         reverse=not reverse, **kw,
     )  # fmt: skip
@@ -220,8 +224,10 @@ def ellipse_3d(
 ) -> ImplicitCurve3D:
     """An ellipse in space: elliptic cylinder ∩ plane, counter-clockwise about ``normal``.
 
-    In the plane's frame (u rotated by ``angle`` about n̂, w = n̂ × u):
-    f1 = (u·d / a)² + (w·d / b)² − 1 (dimensionless), f2 = n̂·d [m], d = y − c.
+    In the plane's frame (u rotated by ``angle`` about n̂, w = n̂ × u), d = y − c:
+    f1 = ab((u·d / a)² + (w·d / b)² − 1) [m²], f2 = (a + b) n̂·d [m²]. The
+    scale factors give both surfaces the circle's units and comparable
+    gradients on the curve, so (28)'s μ [m⁻²] and ε [m³] keep their meaning.
     """
     c = vector(center, 3, "center", "(3,) [m]")
     ab = vector(semi_axes, 2, "semi_axes", "(2,) [m]")
@@ -230,15 +236,17 @@ def ellipse_3d(
     n, u0, w0 = _frame(normal, "normal")
     u = np.cos(angle) * u0 + np.sin(angle) * w0
     w = np.cross(n, u)
-    W = np.outer(u, u) / ab[0] ** 2 + np.outer(w, w) / ab[1] ** 2
+    s_ab = float(ab[0] * ab[1])
+    W = s_ab * (np.outer(u, u) / ab[0] ** 2 + np.outer(w, w) / ab[1] ** 2)
+    n2 = float(ab[0] + ab[1]) * n
     reverse = bool(kw.pop("reverse", False))
 
     def cylinder(y: FloatArray) -> float:
         d = y - c
-        return float(d @ W @ d - 1.0)
+        return float(d @ W @ d - s_ab)
 
     def plane(y: FloatArray) -> float:
-        return float(n @ (y - c))
+        return float(n2 @ (y - c))
 
     kw.setdefault("start", c + ab[0] * u)
     kw.setdefault(
@@ -248,7 +256,7 @@ def ellipse_3d(
     )
     return ImplicitCurve3D(
         cylinder, plane,
-        grad1=lambda y: 2.0 * W @ (y - c), grad2=lambda y: n.copy(),
+        grad1=lambda y: 2.0 * W @ (y - c), grad2=lambda y: n2.copy(),
         hess1=lambda y: 2.0 * W, hess2=lambda y: np.zeros((3, 3)),
         reverse=not reverse, **kw,
     )  # fmt: skip
