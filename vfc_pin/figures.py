@@ -23,9 +23,7 @@ DPI = 150
 
 def _plt() -> Any:
     try:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
+        # The backend is left as set (inline in Jupyter; headless falls back to Agg).
         import matplotlib.pyplot as plt
     except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
         raise OptionalDependencyError("matplotlib", "dev", "figures") from exc

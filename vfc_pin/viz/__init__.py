@@ -348,8 +348,9 @@ def notebook_html(
 
     Size-conscious: the scene is gzipped, floats are single precision and the
     default frame rate is 20 fps; the fixed cost is meshcat's viewer bundle
-    (~0.85 MB). Mesh-heavy robots (Panda: ~10 MB of Collada, ~2.5 MB
-    compressed) cost more. Keyword ``options`` are those of :func:`export_html`.
+    (~0.85 MB), and the paper arm's replay with its circle overlay is ~1.5 MB
+    in all. Mesh-heavy robots (Panda: ~10 MB of Collada, ~2.5 MB compressed)
+    cost more: ~6–7 MB. Keyword ``options`` are those of :func:`export_html`.
     """
     if isinstance(height, bool) or not isinstance(height, (int, np.integer)) or height < 50:
         raise InputError(f"height must be an integer >= 50 [px], got {height!r}", "height")
