@@ -22,7 +22,7 @@ from .control.base import Controller
 from .control.inverse_dynamics import InverseDynamicsVFC
 from .control.robust import PIVFC, RobustVFC
 from .control.saturation import check_limits, saturate
-from .exceptions import InputError, SimulationDiverged
+from .exceptions import InputError, SimulationDiverged, VfcError
 from .result import SimulationResult
 from .robot import COULOMB_WIDTH, Robot
 
@@ -462,7 +462,7 @@ def simulate(
             v_meas = sensor.measure_v(q_meas, v)
             if bar is not None and k % 200 == 0:
                 bar.update(min(200, N - bar.n))
-    except InputError:
+    except VfcError:  # the project's own errors (bad input, misuse) are not divergence
         raise
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio/Eigen failures
         diverged, t_div, reason = True, k * Ts, f"{type(exc).__name__}: {exc}"
