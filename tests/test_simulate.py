@@ -423,3 +423,20 @@ def test_step_rule(arm):
     plain = SIM._Plant(arm, False, 0.02)
     plain.plan(0.01, None)
     assert not plain.adaptive and plain.steps(Q0, still, still) == 4  # at most 2.5 ms per step
+
+
+def test_backend_failure_is_divergence_but_own_errors_propagate(arm):
+    class Failing(ConstantTorque):
+        def _step(self, q, v):
+            if q[0] > Q0[0] + 1e-3:
+                raise self.exc
+            return self.tau0
+
+    ctrl = Failing(JointPointAttractor(Q0, 1.0), [50.0, 0.0], TS)
+    ctrl.exc = RuntimeError("Eigen: matrix not invertible")
+    res = vfc.simulate(arm, ctrl, Q0, duration=1.0)
+    assert res.diverged and res.diverged_reason == "RuntimeError: Eigen: matrix not invertible"
+    assert 0.0 < res.diverged_time < 1.0 and len(res) == round(res.diverged_time / TS)
+    ctrl.exc = InputError("field: singular", "field")
+    with pytest.raises(InputError, match="field: singular"):
+        vfc.simulate(arm, ctrl, Q0, duration=1.0)
