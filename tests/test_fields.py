@@ -295,7 +295,7 @@ def test_kink_on_one_surface_only():
         yb - [0.0, 0.0, 0.5]
     )
     f1, f2 = f.levels(yb)
-    assert abs(f1) < 1e-15 and f2 > 0.002  # f2 = 2r n·d with 2r = 0.5
+    assert abs(f1) < 1e-15 and f2 > 0.005
     n1 = f._gradi(0, yb) / np.linalg.norm(f._gradi(0, yb))
     Dp, Dm = f.velocity_jacobian(yb + 1e-9 * n1), f.velocity_jacobian(yb - 1e-9 * n1)
     assert np.max(np.abs(Dp - Dm)) > 1e-3 * np.max(np.abs(Dp))

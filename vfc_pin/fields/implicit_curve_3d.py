@@ -189,31 +189,29 @@ def _frame(normal: Any, name: str) -> tuple[FloatArray, FloatArray, FloatArray]:
 def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: Any) -> ImplicitCurve3D:
     """A circle in space as sphere ∩ plane, travelled counter-clockwise about ``normal``.
 
-    f1 = |y − c|² − r² [m²] (sphere), f2 = 2r n̂·(y − c) [m²] (plane through c);
-    the factor 2r makes ‖∇f2‖ = ‖∇f1‖ on the circle, so both surfaces attract
-    alike and (28)'s μ [m⁻²], ε [m³] keep their meaning. Analytic derivatives;
-    ``reverse=True`` for clockwise.
+    f1 = |y − c|² − r² [m²] (sphere), f2 = n̂·(y − c) [m] (plane through c);
+    analytic derivatives; ``reverse=True`` for clockwise. With the default
+    k0, ε the sphere attracts near the curve at k0 (2r)²/ε [1/s] (as (28)) and
+    the plane at k0/ε = 20 1/s.
     """
     c = vector(center, 3, "center", "(3,) [m]")
     r = positive_scalar(radius, "radius", "m")
     n, u, _ = _frame(normal, "normal")
     reverse = bool(kw.pop("reverse", False))
 
-    n2 = 2.0 * r * n
-
     def sphere(y: FloatArray) -> float:
         d = y - c
         return float(d @ d - r * r)
 
     def plane(y: FloatArray) -> float:
-        return float(n2 @ (y - c))
+        return float(n @ (y - c))
 
     # ∇f1 × ∇f2 = 2(y − c) × n̂ is clockwise about n̂; flip for counter-clockwise.
     kw.setdefault("start", c + r * u)
     kw.setdefault("name", f"circle_3d(center={c.tolist()}, radius={r:g}, normal={np.round(n, 6).tolist()})")
     return ImplicitCurve3D(
         sphere, plane,
-        grad1=lambda y: 2.0 * (y - c), grad2=lambda y: n2.copy(),
+        grad1=lambda y: 2.0 * (y - c), grad2=lambda y: n.copy(),
         hess1=lambda y: 2.0 * np.eye(3), hess2=lambda y: np.zeros((3, 3)),
         reverse=not reverse, **kw,
     )  # fmt: skip
@@ -225,9 +223,9 @@ def ellipse_3d(
     """An ellipse in space: elliptic cylinder ∩ plane, counter-clockwise about ``normal``.
 
     In the plane's frame (u rotated by ``angle`` about n̂, w = n̂ × u), d = y − c:
-    f1 = ab((u·d / a)² + (w·d / b)² − 1) [m²], f2 = (a + b) n̂·d [m²]. The
-    scale factors give both surfaces the circle's units and comparable
-    gradients on the curve, so (28)'s μ [m⁻²] and ε [m³] keep their meaning.
+    f1 = ab((u·d / a)² + (w·d / b)² − 1) [m²], f2 = n̂·d [m]. The factor ab
+    gives the cylinder the units of :func:`circle_3d`'s sphere (for a = b = r
+    the same near the curve), so (28)'s μ [m⁻²] and ε [m³] keep their meaning.
     """
     c = vector(center, 3, "center", "(3,) [m]")
     ab = vector(semi_axes, 2, "semi_axes", "(2,) [m]")
@@ -238,7 +236,6 @@ def ellipse_3d(
     w = np.cross(n, u)
     s_ab = float(ab[0] * ab[1])
     W = s_ab * (np.outer(u, u) / ab[0] ** 2 + np.outer(w, w) / ab[1] ** 2)
-    n2 = float(ab[0] + ab[1]) * n
     reverse = bool(kw.pop("reverse", False))
 
     def cylinder(y: FloatArray) -> float:
@@ -246,7 +243,7 @@ def ellipse_3d(
         return float(d @ W @ d - s_ab)
 
     def plane(y: FloatArray) -> float:
-        return float(n2 @ (y - c))
+        return float(n @ (y - c))
 
     kw.setdefault("start", c + ab[0] * u)
     kw.setdefault(
@@ -256,7 +253,7 @@ def ellipse_3d(
     )
     return ImplicitCurve3D(
         cylinder, plane,
-        grad1=lambda y: 2.0 * W @ (y - c), grad2=lambda y: n2.copy(),
+        grad1=lambda y: 2.0 * W @ (y - c), grad2=lambda y: n.copy(),
         hess1=lambda y: 2.0 * W, hess2=lambda y: np.zeros((3, 3)),
         reverse=not reverse, **kw,
     )  # fmt: skip
