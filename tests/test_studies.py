@@ -107,7 +107,10 @@ def test_payload_study(tmp_path):
     assert t["ok"].all()
     # the payload is on the plant only: with it the residual error differs
     assert t["rms_velocity_error"][0] != t["rms_velocity_error"][1]
-    assert set(res.info["per_xi"]["0.025"]) >= {"payload", "rms_velocity_error_1", "rms_velocity_error_2"}
+    assert set(res.info["per_xi"]["0.025"]) >= {"payload", "rms_velocity_error_1", "heaviest_tracked_kg"}
+    assert t["stable"].dtype == bool
+    # the weight that, with the forearm level, takes all of the elbow's 15 N m
+    assert res.info["elbow_hold_limit_kg"] == pytest.approx(2.98, abs=0.01)
     assert (tmp_path / "payload_study.png").exists()
     with pytest.raises(InputError, match="masses"):
         payload_study([-1.0], duration=0.5)
