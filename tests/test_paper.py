@@ -131,3 +131,11 @@ def test_cli_paper_short(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "| xi=0.03 |" in printed and "| exact |" in printed and "Lemma 1" in printed
     assert (tmp_path / "fig2_contour.png").is_file()
+
+
+def test_replay_html_written(tmp_path):
+    exp = paper.run_paper(tmp_path, duration=1.0, xis=(0.025,), progress=False, figures=False)
+    html = (tmp_path / "replay.html").read_text()
+    assert exp.files["replay.html"] == tmp_path / "replay.html"
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:2000].lower()
+    assert len(html) > 100_000  # viewer bundle, scene and animation embedded
