@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import vfc_pin as vfc
-from vfc_pin.exceptions import InputError, SimulationDiverged
+from vfc_pin.exceptions import InputError, OptionalDependencyError, SimulationDiverged
 from vfc_pin.studies import paper_run
 from vfc_pin.sweep import grid_points, point_seed, save_table
 
@@ -284,3 +284,22 @@ def test_sweep_does_not_import_dask():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[1, 2]"
+
+
+def test_spawn_context_gives_the_same_rows():
+    a = vfc.sweep(flaky, {"a": [1, 3]}, "serial")
+    b = vfc.sweep(flaky, {"a": [1, 3]}, max_workers=2, mp_context="spawn")
+    _same(a, b)
+    assert b.attrs["executor"] == "processes(2, spawn)"
+
+
+def test_progress_bar(capsys):
+    t = vfc.sweep(flaky, {"a": [1, 2]}, "serial", progress=True)
+    assert len(t) == 2
+    assert "2/2" in capsys.readouterr().err
+
+
+def test_dask_address_without_dask(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(OptionalDependencyError, match=r"pip install 'vfc_pin\[dask\]'"):
+        vfc.sweep(flaky, {"a": [1]}, "tcp://127.0.0.1:8786")
