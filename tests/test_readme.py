@@ -11,13 +11,16 @@ def _blocks(lang):
     return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
 
 
-def test_python_examples_run(capsys):
-    ns: dict = {}
+def test_python_examples_run(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the examples write files (replay, sweep table)
+    ns: dict = {"__name__": "__main__"}  # run the `if __name__ == "__main__":` blocks too
     for code in _blocks("python"):
         exec(compile(code, "README.md", "exec"), ns)
     out = capsys.readouterr().out
     assert "reached the circle at t =" in out
     assert ns["s"]["max_distance"] < 0.02 and ns["panda"].nv == 7
+    assert len(ns["table"]) == 6 and ns["table"]["ok"].all()
+    assert (tmp_path / "sweep_out" / "table.csv").is_file()
 
 
 def test_two_commands_and_ci_runs_the_test_command():
