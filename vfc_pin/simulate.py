@@ -528,18 +528,15 @@ def _assemble(
         fk(model, data, Q[i])
         Y3[i] = ufp(model, data, fid).translation
     Y = np.ascontiguousarray(Y3[:, plant._axes])
-    if has_d:
+    if has_d and n:
         assert tf is not None
-        distance = tf.distance
-        for i in range(n):
-            dist[i] = distance(Y[i])
+        dist = np.asarray(tf.distances(Y), dtype=float)
     if TH is not None:
         theta = TH[:n].copy()
+    elif n:
+        theta = np.asarray(field.velocities(Q), dtype=float)
     else:
         theta = np.empty_like(V)
-        velocity = field._velocity
-        for i in range(n):
-            theta[i] = velocity(Q[i])
     return SimulationResult(
         t=np.arange(n, dtype=float) * Ts,
         q=Q.copy(),

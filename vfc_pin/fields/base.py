@@ -79,6 +79,21 @@ class JointField(ABC):
         finally:
             self.fd_step = old
 
+    def velocities(self, Q: Any) -> FloatArray:
+        """ϑ(q) of each row of Q, (n, nq) -> (n, nv); rows unchecked beyond the shape.
+
+        The default loops over ``_velocity``; subclasses override it with a
+        vectorised pass (the simulator's recorder calls it once per run).
+        """
+        Q = np.asarray(Q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.nq:
+            raise InputError(f"Q must be (n, {self.nq}), got shape {Q.shape}", "Q")
+        out = np.empty((Q.shape[0], self.nv))
+        velocity = self._velocity
+        for i in range(Q.shape[0]):
+            out[i] = velocity(Q[i])
+        return out
+
     # Curve information, when the field is the image of a task field.
     def task_field(self) -> TaskField | None:
         """The task-space field this joint field was mapped from, if any."""
@@ -104,6 +119,14 @@ class TaskField(ABC):
     def _velocity(self, y: FloatArray) -> FloatArray:
         return self._velocity_and_jacobian(y)[0]
 
+    def _velocity_batch(self, Y: FloatArray) -> FloatArray:
+        """ν of each row of Y, (n, dim), unchecked; default: a loop over ``_velocity``."""
+        out = np.empty((Y.shape[0], self.dim))
+        velocity = self._velocity
+        for i in range(Y.shape[0]):
+            out[i] = velocity(Y[i])
+        return out
+
     def velocity(self, y: Any) -> FloatArray:
         """ν(y), (dim,) [m/s]."""
         return np.array(self._velocity(vector(y, self.dim, "y", "(dim,) task position")), dtype=float)
@@ -116,6 +139,17 @@ class TaskField(ABC):
     def distance(self, y: Any) -> float:
         """Distance [m] from y to the field's attractor set (point or curve)."""
         raise NotImplementedError(f"{type(self).__name__} has no attractor set to measure against")
+
+    def distances(self, Y: Any) -> FloatArray:
+        """:meth:`distance` of each row of Y, (n, dim) -> (n,) [m]; default: a loop."""
+        Y = np.asarray(Y, dtype=float)
+        if Y.ndim != 2 or Y.shape[1] != self.dim:
+            raise InputError(f"Y must be (n, {self.dim}), got shape {Y.shape}", "Y")
+        out = np.empty(Y.shape[0])
+        distance = self.distance
+        for i in range(Y.shape[0]):
+            out[i] = distance(Y[i])
+        return out
 
     def has_attractor(self) -> bool:
         """Whether :meth:`distance` is available."""

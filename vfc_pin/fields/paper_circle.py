@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, positive_scalar, vector
+from ..exceptions import InputError
 from .implicit_curve_2d import ImplicitCurve2D
 
 
@@ -104,7 +105,44 @@ class PaperCircle(ImplicitCurve2D):
         return nu, D
 
     def _velocity(self, y: FloatArray) -> FloatArray:
-        return self._velocity_and_jacobian(y)[0]
+        # ν alone: the same operations as in _velocity_and_jacobian, without Dν.
+        cx, cy = self._c
+        d1 = float(y[0]) - cx
+        d2 = float(y[1]) - cy
+        f = d1 * d1 + d2 * d2 - self.radius * self.radius
+        g1, g2 = 2.0 * d1, 2.0 * d2
+        n = max(math.sqrt(g1 * g1 + g2 * g2), 1e-12)
+        a = abs(f)
+        k = self.k0 / (a * n + self.eps)
+        c = self.c0 * math.exp(-self.mu * a) / n
+        sg = -1.0 if self.clockwise else 1.0
+        return np.array([-k * f * g1 + c * (-sg * g2), -k * f * g2 + c * (sg * g1)])
+
+    def _velocity_batch(self, Y: FloatArray) -> FloatArray:
+        # Vectorised ν of each row (the recorder's pass over a whole run).
+        cx, cy = self._c
+        d1 = Y[:, 0] - cx
+        d2 = Y[:, 1] - cy
+        f = d1 * d1 + d2 * d2 - self.radius * self.radius
+        g1, g2 = 2.0 * d1, 2.0 * d2
+        n = np.maximum(np.sqrt(g1 * g1 + g2 * g2), 1e-12)
+        a = np.abs(f)
+        k = self.k0 / (a * n + self.eps)
+        # math.exp, not np.exp (whose SIMD loop can differ in the last bit): same ν as _velocity
+        e = np.fromiter(map(math.exp, (-self.mu * a).tolist()), dtype=float, count=a.shape[0])
+        c = self.c0 * e / n
+        sg = -1.0 if self.clockwise else 1.0
+        out = np.empty((Y.shape[0], 2))
+        out[:, 0] = -k * f * g1 + c * (-sg * g2)
+        out[:, 1] = -k * f * g2 + c * (sg * g1)
+        return out
+
+    def distances(self, Y: Any) -> FloatArray:
+        """Exact distance of each row of Y, (n, 2) -> (n,) [m]."""
+        Y = np.asarray(Y, dtype=float)
+        if Y.ndim != 2 or Y.shape[1] != 2:
+            raise InputError(f"Y must be (n, 2), got shape {Y.shape}", "Y")
+        return np.abs(np.hypot(Y[:, 0] - self.center[0], Y[:, 1] - self.center[1]) - self.radius)
 
     def distance(self, y: Any) -> float:
         """Exact distance | |y − y_c| − r0 | [m] to the circle."""

@@ -122,6 +122,39 @@ class TaskToJointField(JointField):
             theta = theta + tn - J.T @ np.linalg.solve(J @ J.T + lam * lam * self._Im, J @ tn)
         return theta
 
+    def velocities(self, Q: Any) -> FloatArray:
+        """ϑ(q) of each row of Q, (n, nq) -> (n, nv), as :meth:`velocity` row by row.
+
+        Square 2 x 2 undamped case (the planar arm): one Pinocchio pass per row
+        for y and J, then ν of all rows at once and the closed-form J⁻¹ν
+        vectorised; rows near a singularity go through ``_velocity``. Other
+        cases loop over ``_velocity``.
+        """
+        Q = np.asarray(Q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.nq:
+            raise InputError(f"Q must be (n, {self.nq}), got shape {Q.shape}", "Q")
+        if not (self.square and self.damping == 0.0 and self.nv == 2) or Q.shape[0] == 0:
+            return super().velocities(Q)
+        n = Q.shape[0]
+        Y = np.empty((n, 2))
+        Js = np.empty((n, 2, 2))
+        pj = self._arm.position_and_jacobian
+        for i in range(n):
+            Y[i], Js[i] = pj(Q[i])
+        nu = self.field._velocity_batch(Y)
+        a, b, c, d = Js[:, 0, 0], Js[:, 0, 1], Js[:, 1, 0], Js[:, 1, 1]
+        det = a * d - b * c
+        regular = (a * a + b * b + c * c + d * d) * self.sigma_min**2 < det * det
+        Jinv = np.empty((n, 2, 2))
+        with np.errstate(divide="ignore", invalid="ignore"):  # singular rows are redone below
+            Jinv[:, 0, 0], Jinv[:, 0, 1], Jinv[:, 1, 0], Jinv[:, 1, 1] = d / det, -b / det, -c / det, a / det
+            # a stacked matmul: the same products, in the same order, as Jinv @ nu row by row
+            out = np.matmul(Jinv, nu[:, :, None])[:, :, 0]
+        for j in np.flatnonzero(~regular).tolist():
+            out[j] = self._velocity(Q[j])
+        self.last_singular = not bool(regular[-1])
+        return out
+
     def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ϑ, β) in one Pinocchio pass (y, J, J̇), inputs unchecked."""
         y, J, Jd = self._arm.kinematics(q, v)
