@@ -173,7 +173,66 @@ class _Plant:
                 v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
             return q, v, n
 
+        if self.vector_space and self.model.nv == 2:
+            return self._advancer_2()
         return advance_vector if self.vector_space else advance_manifold
+
+    def _advancer_2(
+        self,
+    ) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
+        """``advance_vector`` for two joints on Python floats: the same operations, the same bits.
+
+        Each stage builds only the (2,) arrays that ABA takes; the sums and
+        products of RK4 and of the friction are float arithmetic in the order of
+        the array code (np.tanh is kept: math.tanh can differ in the last bit).
+        """
+        model, data, aba, tanh, arr = self.model, self.data, pin.aba, np.tanh, np.array
+        Fv0, Fv1 = self.Fv.tolist()
+        Fc0, Fc1 = self.Fc.tolist()
+        ivs, Ts, steps, friction = self.ivs, self.Ts, self.steps, self.has_friction
+        adaptive, u_flat, n_min, n_fixed = self.adaptive, self.u_flat, self.n_min, self.n_fixed
+        rg = self.reach_gain
+
+        def advance_2(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
+            t0, t1 = tau.tolist()
+
+            def acc(q0: float, q1: float, v0: float, v1: float) -> list[float]:
+                va = arr((v0, v1))
+                if friction:
+                    c0, c1 = tanh(arr((v0 * ivs, v1 * ivs))).tolist()
+                    tq = arr((t0 - Fv0 * v0 - Fc0 * c0, t1 - Fv1 * v1 - Fc1 * c1))
+                else:
+                    tq = tau
+                r: list[float] = aba(model, data, arr((q0, q1)), va, tq).tolist()
+                return r
+
+            q0, q1 = q.tolist()
+            v0, v1 = v.tolist()
+            a10, a11 = acc(q0, q1, v0, v1)
+            if not adaptive:
+                n = n_fixed
+            elif abs(v0) - rg * abs(a10) >= u_flat and abs(v1) - rg * abs(a11) >= u_flat:
+                n = n_min  # every joint on the flat part of tanh (as in steps(); NaN goes there)
+            else:
+                n = steps(q, v, arr((a10, a11)))
+            h = Ts / n
+            hh, h6 = 0.5 * h, h / 6.0
+            for i in range(n):
+                if i:
+                    a10, a11 = acc(q0, q1, v0, v1)
+                v20, v21 = v0 + hh * a10, v1 + hh * a11
+                a20, a21 = acc(q0 + hh * v0, q1 + hh * v1, v20, v21)
+                v30, v31 = v0 + hh * a20, v1 + hh * a21
+                a30, a31 = acc(q0 + hh * v20, q1 + hh * v21, v30, v31)
+                v40, v41 = v0 + h * a30, v1 + h * a31
+                a40, a41 = acc(q0 + h * v30, q1 + h * v31, v40, v41)
+                q0 = q0 + h6 * (v0 + v40 + 2.0 * (v20 + v30))
+                q1 = q1 + h6 * (v1 + v41 + 2.0 * (v21 + v31))
+                v0 = v0 + h6 * (a10 + a40 + 2.0 * (a20 + a30))
+                v1 = v1 + h6 * (a11 + a41 + 2.0 * (a21 + a31))
+            return arr((q0, q1)), arr((v0, v1)), n
+
+        return advance_2
 
 
 class _Sensor:
