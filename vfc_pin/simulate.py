@@ -192,18 +192,27 @@ class _Plant:
         ivs, Ts, steps, friction = self.ivs, self.Ts, self.steps, self.has_friction
         adaptive, u_flat, n_min, n_fixed = self.adaptive, self.u_flat, self.n_min, self.n_fixed
         rg = self.reach_gain
+        qa, va, ua, ta = np.empty(2), np.empty(2), np.empty(2), np.empty(2)  # the stages' ABA inputs
 
         def advance_2(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
             t0, t1 = tau.tolist()
 
             def acc(q0: float, q1: float, v0: float, v1: float) -> list[float]:
-                va = arr((v0, v1))
+                # Filling preallocated buffers is cheaper than new arrays; ABA copies its inputs.
+                va[0] = v0
+                va[1] = v1
                 if friction:
-                    c0, c1 = tanh(arr((v0 * ivs, v1 * ivs))).tolist()
-                    tq = arr((t0 - Fv0 * v0 - Fc0 * c0, t1 - Fv1 * v1 - Fc1 * c1))
+                    ua[0] = v0 * ivs
+                    ua[1] = v1 * ivs
+                    c0, c1 = tanh(ua, out=ua).tolist()
+                    tq = ta
+                    tq[0] = t0 - Fv0 * v0 - Fc0 * c0
+                    tq[1] = t1 - Fv1 * v1 - Fc1 * c1
                 else:
                     tq = tau
-                r: list[float] = aba(model, data, arr((q0, q1)), va, tq).tolist()
+                qa[0] = q0
+                qa[1] = q1
+                r: list[float] = aba(model, data, qa, va, tq).tolist()
                 return r
 
             q0, q1 = q.tolist()
