@@ -21,7 +21,7 @@ from ._checks import FloatArray, positive_scalar, vector
 from .control.base import Controller
 from .control.inverse_dynamics import InverseDynamicsVFC
 from .control.robust import PIVFC, RobustVFC
-from .control.saturation import check_limits, saturate
+from .control.saturation import check_limits
 from .exceptions import InputError, SimulationDiverged, VfcError
 from .result import SimulationResult
 from .robot import COULOMB_WIDTH, Robot
@@ -473,6 +473,17 @@ def simulate(
     rk4_steps = n_max = 0
     step = controller._step
     advance = model.advancer()
+    neg_limits = None if limits is None else -limits
+    # A built-in controller returns its own sat(τ_c) (``_saturate``): with the plant's limits
+    # equal to the controller's, saturating it again is the identity.
+    ctrl_limits = controller.torque_limits
+    presaturated = bool(
+        type(controller)._step in _STORES_THETA
+        and (
+            (limits is None and ctrl_limits is None)
+            or (limits is not None and ctrl_limits is not None and np.array_equal(limits, ctrl_limits))
+        )
+    )
     isfinite = math.isfinite
     speed2 = divergence_speed**2
     wall0 = time.perf_counter()
@@ -486,7 +497,12 @@ def simulate(
                 )
             # The commanded torque: the controller's own before saturation, if it saturated.
             tau_c = controller.tau_command if controller.tau is tau_r else tau_r
-            tau = saturate(tau_r, limits)
+            if tau_r is controller.tau and presaturated:
+                tau = tau_r  # sat(·) with the same limits again would give the same bits
+            elif neg_limits is None or limits is None:
+                tau = tau_r
+            else:
+                tau = np.minimum(np.maximum(tau_r, neg_limits), limits)  # saturate(tau_r, limits)
             TC[k], TA[k] = tau_c, tau
             if k == 0:
                 internals = {

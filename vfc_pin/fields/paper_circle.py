@@ -91,17 +91,13 @@ class PaperCircle(ImplicitCurve2D):
         nu = np.array([-k * f * g1 + c * r1, -k * f * g2 + c * r2])
         kf2 = 2.0 * k * f
         D = np.array(
-            [
-                [
-                    -f * g1 * dk1 - k * g1 * g1 - kf2 + r1 * dc1,
-                    -f * g1 * dk2 - k * g1 * g2 + r1 * dc2 - 2.0 * c * sg,
-                ],
-                [
-                    -f * g2 * dk1 - k * g2 * g1 + r2 * dc1 + 2.0 * c * sg,
-                    -f * g2 * dk2 - k * g2 * g2 - kf2 + r2 * dc2,
-                ],
-            ]
-        )
+            (
+                -f * g1 * dk1 - k * g1 * g1 - kf2 + r1 * dc1,
+                -f * g1 * dk2 - k * g1 * g2 + r1 * dc2 - 2.0 * c * sg,
+                -f * g2 * dk1 - k * g2 * g1 + r2 * dc1 + 2.0 * c * sg,
+                -f * g2 * dk2 - k * g2 * g2 - kf2 + r2 * dc2,
+            )
+        ).reshape(2, 2)  # a flat tuple and a reshape: cheaper than nested lists
         return nu, D
 
     def _velocity(self, y: FloatArray) -> FloatArray:

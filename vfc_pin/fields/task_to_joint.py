@@ -90,13 +90,13 @@ class TaskToJointField(JointField):
     def _square_inverse(self, J: FloatArray) -> FloatArray | None:
         """J⁻¹, or None (and ``last_singular``) when J is too close to singular."""
         if J.shape == (2, 2):  # closed form: the planar arm's hot path
-            a, b, c, d = float(J[0, 0]), float(J[0, 1]), float(J[1, 0]), float(J[1, 1])
+            (a, b), (c, d) = J.tolist()
             det = a * d - b * c
             # ‖J⁻¹‖_F = ‖J‖_F / |det| for 2 x 2
             self.last_singular = not ((a * a + b * b + c * c + d * d) * self.sigma_min**2 < det * det)
             if self.last_singular:
                 return None
-            return np.array([[d / det, -b / det], [-c / det, a / det]])
+            return np.array((d / det, -b / det, -c / det, a / det)).reshape(2, 2)
         try:
             Jinv = np.linalg.inv(J)
         except np.linalg.LinAlgError:
