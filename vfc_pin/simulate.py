@@ -296,6 +296,31 @@ class _Sensor:
         self.neutral = robot.neutral()
         self.vector_space = robot.nq == robot.nv
         self.q_prev: FloatArray | None = None
+        # Two joints, encoders, no noise, backward difference (the paper's sensors): floats.
+        self.fast2 = bool(self.vector_space and nv == 2 and self.step is not None and self.noise is None)
+        self.fast2 = self.fast2 and self.backward
+        if self.fast2:
+            assert self.step is not None
+            self._s2 = self.step.tolist()
+            self._i2 = self.inv_step.tolist()
+
+    def measure(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(measure_q(q), measure_v(·, v)): the same bits, on floats for the paper's sensors."""
+        if self.fast2:
+            assert self.q_prev is not None
+            (q0, q1), (s0, s1), (i0, i1) = q.tolist(), self._s2, self._i2
+            x0, x1 = q0 * i0, q1 * i1
+            try:  # round() is half-to-even as np.round; copysign keeps np.round's −0.0
+                m0 = s0 * math.copysign(round(x0), x0)
+                m1 = s1 * math.copysign(round(x1), x1)
+            except (ValueError, OverflowError):  # non-finite: the array code below
+                pass
+            else:
+                p0, p1 = self.q_prev.tolist()
+                iT = self.inv_Ts
+                return np.array((m0, m1)), np.array(((m0 - p0) * iT, (m1 - p1) * iT))
+        q_meas = self.measure_q(q)
+        return q_meas, self.measure_v(q_meas, v)
 
     def measure_q(self, q: FloatArray) -> FloatArray:
         """Encoder angles (rounded to the count) plus noise; q itself with ideal sensors."""
@@ -473,6 +498,7 @@ def simulate(
     rk4_steps = n_max = 0
     step = controller._step
     advance = model.advancer()
+    measure = sensor.measure
     neg_limits = None if limits is None else -limits
     # A built-in controller returns its own sat(τ_c) (``_saturate``): with the plant's limits
     # equal to the controller's, saturating it again is the identity.
@@ -542,8 +568,7 @@ def simulate(
                     )
                     break
             sensor.q_prev = q_meas
-            q_meas = sensor.measure_q(q)
-            v_meas = sensor.measure_v(q_meas, v)
+            q_meas, v_meas = measure(q, v)
             if bar is not None and k % 200 == 0:
                 bar.update(min(200, N - bar.n))
     except VfcError:  # the project's own errors (bad input, misuse) are not divergence
