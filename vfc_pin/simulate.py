@@ -505,6 +505,7 @@ def simulate(
     ctrl_limits = controller.torque_limits
     presaturated = bool(
         type(controller)._step in _STORES_THETA
+        and type(controller)._saturate is Controller._saturate
         and (
             (limits is None and ctrl_limits is None)
             or (limits is not None and ctrl_limits is not None and np.array_equal(limits, ctrl_limits))
