@@ -113,12 +113,15 @@ class _Plant:
         lam = _Q_DRIFT * float(d @ minv)  # trace of D^½ M⁻¹ D^½ >= its largest eigenvalue
         return max(self.n_min, math.ceil(lam * self.Ts_stiff - 1e-9))
 
-    def advancer(self) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
+    def advancer(
+        self, generic: bool = False
+    ) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
         """The function (q, v, τ) -> (q, v, steps) that integrates one sample under the held τ.
 
         Classical RK4 on (q, q̇), ``steps()`` steps of h = T_s / steps; on a
         configuration manifold (nq != nv) the position updates are q ⊕ (h · velocity).
         Everything the stages need is bound here once (the hot path of the simulator).
+        Two joints use ``_advancer_2`` (same bits) unless ``generic``.
         """
         model, data, aba, integrate, tanh = self.model, self.data, pin.aba, pin.integrate, np.tanh
         Fv, Fc, ivs, Ts, steps = self.Fv, self.Fc, self.ivs, self.Ts, self.steps
@@ -173,7 +176,7 @@ class _Plant:
                 v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
             return q, v, n
 
-        if self.vector_space and self.model.nv == 2:
+        if self.vector_space and self.model.nv == 2 and not generic:
             return self._advancer_2()
         return advance_vector if self.vector_space else advance_manifold
 
