@@ -18,9 +18,10 @@ import timeit
 
 import numpy as np
 import pinocchio as pin
+from _cases import Q_REST, panda_circle
 
 import vfc_pin as vfc
-from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
+from vfc_pin.fields import PaperCircle, task_to_joint
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -39,15 +40,8 @@ def cases():
     v_arm = np.array([0.3, -0.4])
     yield "paper arm, PaperCircle", arm, task_to_joint(PaperCircle(), arm), q_arm, v_arm
 
-    panda = vfc.Robot.from_example_robot_data(
-        "panda",
-        ee_frame="panda_hand",
-        task_axes="xyz",
-        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-    )
-    q_rest = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
-    field = circle_3d(center=(0.45, 0.0, 0.45), radius=0.12, normal=(0.3, -0.2, 1.0))
-    jf = task_to_joint(field, panda, nullspace=JointPointAttractor(q_rest, 1.0, robot=panda))
+    panda, jf = panda_circle()
+    q_rest = Q_REST
     q_p = q_rest + np.array([0.1, 0.2, -0.1, 0.3, 0.1, -0.2, 0.1])
     v_p = np.linspace(-0.5, 0.5, 7)
     yield "Panda, circle_3d + posture", panda, jf, q_p, v_p
