@@ -329,7 +329,9 @@ def test_bad_arguments_redundant(panda):
     field = circle_3d(**PANDA_CIRCLE)
     with pytest.raises(InputError, match=r"damping must be > 0 for a redundant arm \(task_dim < nv\)"):
         task_to_joint(field, panda, damping=0.0)
-    with pytest.raises(InputError, match=r"nullspace field has \(nq, nv\) = \(2, 2\), expected \(7, 7\)"):
+    with pytest.raises(
+        InputError, match=r"nullspace field has \(nq, nv\) = \(2, 2\), but the robot has \(7, 7\)"
+    ):
         task_to_joint(field, panda, nullspace=JointPointAttractor([0.0, 0.0]))
     with pytest.raises(ShapeError, match=r"q_d has shape \(9,\), expected \(7,\)"):
         JointPointAttractor(np.zeros(9), robot=panda)

@@ -81,3 +81,15 @@ def gain_matrix(x: Any, n: int, name: str, symmetric_pd: bool = True) -> FloatAr
                 f"{name} must be positive definite, its smallest eigenvalue is {eig[0]:.6g}", name
             )
     return a
+
+
+def same_dims(argument: str, what: str, dims: tuple[int, int], expected: tuple[int, int], other: str) -> None:
+    """Raise InputError unless two objects share (nq, nv).
+
+    The message reads "<argument> <what> (nq, nv) = dims, but <other> has expected",
+    e.g. "controller is for (nq, nv) = (2, 2), but the plant has (7, 7)".
+    """
+    if tuple(dims) != tuple(expected):
+        raise InputError(
+            f"{argument} {what} (nq, nv) = {tuple(dims)}, but {other} has {tuple(expected)}", argument
+        )

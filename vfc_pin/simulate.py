@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._checks import FloatArray, positive_scalar, vector
+from ._checks import FloatArray, positive_scalar, same_dims, vector
 from .control.base import Controller
 from .control.inverse_dynamics import InverseDynamicsVFC
 from .control.robust import PIVFC, RobustVFC
@@ -445,12 +445,7 @@ def simulate(
         raise InputError(
             f"controller must be a vfc_pin.control.Controller, got {type(controller).__name__}", "controller"
         )
-    if (controller.nq, controller.nv) != (plant.nq, plant.nv):
-        raise InputError(
-            f"controller is for (nq, nv) = ({controller.nq}, {controller.nv}) but the plant has "
-            f"({plant.nq}, {plant.nv})",
-            "controller",
-        )
+    same_dims("controller", "is for", (controller.nq, controller.nv), (plant.nq, plant.nv), "the plant")
     if sample_time is None:
         if not controller.sample_time:
             raise InputError("sample_time must be given [s] (the controller has none)", "sample_time")

@@ -7,8 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._checks import FloatArray, gain_matrix, positive_scalar
-from ..exceptions import InputError
+from .._checks import FloatArray, gain_matrix, positive_scalar, same_dims
 from ..fields.base import JointField
 from ..robot import COULOMB_WIDTH
 from .base import Controller
@@ -49,11 +48,7 @@ class InverseDynamicsVFC(Controller):
     ) -> None:
         """Check the robot against the field and the gain."""
         super().__init__(field, sample_time, torque_limits)
-        if (robot.nq, robot.nv) != (self.nq, self.nv):
-            raise InputError(
-                f"robot has (nq, nv) = ({robot.nq}, {robot.nv}) but the field expects ({self.nq}, {self.nv})",
-                "robot",
-            )
+        same_dims("robot", "has", (robot.nq, robot.nv), (self.nq, self.nv), "the field")
         self.robot = robot
         self.Kr = gain_matrix(Kr, self.nv, "Kr")
         self.friction = bool(friction)

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._checks import FloatArray, gain_matrix, positive_scalar
+from .._checks import FloatArray, gain_matrix, positive_scalar, same_dims
 from ..exceptions import InputError
 from ..fields.base import JointField
 from .base import Controller
@@ -73,12 +73,13 @@ class _ObserverVFC(Controller):
                     f"model_estimate must be a vfc_pin.Robot (or None), got {type(model_estimate).__name__}",
                     "model_estimate",
                 )
-            if (model_estimate.nq, model_estimate.nv) != (self.nq, self.nv):
-                raise InputError(
-                    f"model_estimate has (nq, nv) = ({model_estimate.nq}, {model_estimate.nv}), "
-                    f"expected ({self.nq}, {self.nv})",
-                    "model_estimate",
-                )
+            same_dims(
+                "model_estimate",
+                "has",
+                (model_estimate.nq, model_estimate.nv),
+                (self.nq, self.nv),
+                "the field",
+            )
         self.model_estimate = model_estimate
         self.arw_gain = None if arw_gain is None else gain_matrix(arw_gain, n, "arw_gain")
         if self.arw_gain is not None and self.torque_limits is None:

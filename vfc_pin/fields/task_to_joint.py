@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._checks import FloatArray, positive_scalar
+from .._checks import FloatArray, positive_scalar, same_dims
 from ..exceptions import InputError
 from .base import JointField, TaskField, check_dim
 
@@ -66,12 +66,9 @@ class TaskToJointField(JointField):
                 raise InputError(
                     f"nullspace must be a JointField, got {type(nullspace).__name__}", "nullspace"
                 )
-            if (nullspace.nq, nullspace.nv) != (robot.nq, robot.nv):
-                raise InputError(
-                    f"nullspace field has (nq, nv) = ({nullspace.nq}, {nullspace.nv}), "
-                    f"expected ({robot.nq}, {robot.nv})",
-                    "nullspace",
-                )
+            same_dims(
+                "nullspace", "field has", (nullspace.nq, nullspace.nv), (robot.nq, robot.nv), "the robot"
+            )
             if self.square:
                 raise InputError(
                     "nullspace needs a redundant arm (task_dim < nv); this one is square", "nullspace"

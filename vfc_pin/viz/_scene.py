@@ -17,7 +17,7 @@ import pinocchio as pin
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from pinocchio.visualize import MeshcatVisualizer
 
-from .._checks import FloatArray
+from .._checks import FloatArray, same_dims
 from ..exceptions import InputError
 from ..fields.base import JointField, TaskField, check_dim
 from ..fields.joint_point_attractor import JointPointAttractor
@@ -99,12 +99,13 @@ def split_field(fld: Any, robot: Robot) -> tuple[TaskField | None, JointField | 
             jf = None  # e.g. a task larger than the arm: still drawable
         return fld, jf
     if isinstance(fld, JointField):
-        if (fld.nq, fld.nv) != (robot.nq, robot.nv):
-            raise InputError(
-                f"field is a joint field for (nq, nv) = ({fld.nq}, {fld.nv}), but the robot "
-                f"{robot.name!r} has ({robot.nq}, {robot.nv})",
-                "field",
-            )
+        same_dims(
+            "field",
+            "is a joint field for",
+            (fld.nq, fld.nv),
+            (robot.nq, robot.nv),
+            f"the robot {robot.name!r}",
+        )
         tf = fld.task_field()
         if tf is not None:
             check_dim(tf, robot)
