@@ -100,7 +100,10 @@ def _validate_urdf(xml: str, where: str) -> None:
     try:
         urdf = yourdfpy.URDF.load(
             # bytes: lxml refuses text that carries an <?xml ... encoding="..."?> declaration
-            io.BytesIO(xml.encode()), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+            io.BytesIO(xml.encode()),
+            build_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
         )
     except Exception as exc:  # yourdfpy raises assorted types on bad URDF
         raise URDFError(f"path_or_xml: invalid URDF in {where}: {exc}", "path_or_xml") from exc
