@@ -23,6 +23,7 @@ from .control.inverse_dynamics import InverseDynamicsVFC
 from .control.robust import PIVFC, RobustVFC
 from .control.saturation import check_limits
 from .exceptions import InputError, SimulationDiverged, VfcError
+from .fields.task_to_joint import TaskToJointField
 from .result import SimulationResult
 from .robot import COULOMB_WIDTH, Robot
 
@@ -183,50 +184,68 @@ class _Plant:
     def _advancer_2(
         self,
     ) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
-        """``advance_vector`` for two joints on Python floats: the same operations, the same bits.
-
-        Each stage builds only the (2,) arrays that ABA takes; the sums and
-        products of RK4 and of the friction are float arithmetic in the order of
-        the array code (np.tanh is kept: math.tanh can differ in the last bit).
-        """
-        model, data, aba, tanh, arr = self.model, self.data, pin.aba, np.tanh, np.array
-        Fv0, Fv1 = self.Fv.tolist()
-        Fc0, Fc1 = self.Fc.tolist()
-        ivs, Ts, steps, friction = self.ivs, self.Ts, self.steps, self.has_friction
-        adaptive, u_flat, n_min, n_fixed = self.adaptive, self.u_flat, self.n_min, self.n_fixed
-        rg = self.reach_gain
-        qa, va, ua, ta = np.empty(2), np.empty(2), np.empty(2), np.empty(2)  # the stages' ABA inputs
+        """``advance_vector`` for two joints, through :meth:`floats2` (arrays in and out)."""
+        adv, arr = self.floats2(), np.array
 
         def advance_2(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
-            t0, t1 = tau.tolist()
+            (q0, q1), (v0, v1), (t0, t1) = q.tolist(), v.tolist(), tau.tolist()
+            q0, q1, v0, v1, n = adv(q0, q1, v0, v1, t0, t1)
+            return arr((q0, q1)), arr((v0, v1)), n
 
-            def acc(q0: float, q1: float, v0: float, v1: float) -> list[float]:
-                # Filling preallocated buffers is cheaper than new arrays; ABA copies its inputs.
-                va[0] = v0
-                va[1] = v1
+        return advance_2
+
+    def floats2(
+        self,
+    ) -> Callable[[float, float, float, float, float, float], tuple[float, float, float, float, int]]:
+        """``advance_vector`` for two joints on floats: (q0, q1, v0, v1, τ0, τ1) -> (q0, q1, v0, v1, steps).
+
+        The same RK4 and step rule; each stage fills the (2,) arrays that ABA
+        takes, and the sums and products of RK4 and of the friction are float
+        arithmetic in the order of the array code (math.tanh for np.tanh: the
+        two can differ in the last bit).
+        """
+        model, data, aba, minverse, tanh = self.model, self.data, pin.aba, pin.computeMinverse, math.tanh
+        Fv0, Fv1 = self.Fv.tolist()
+        Fc0, Fc1 = self.Fc.tolist()
+        ivs, Ts, friction = self.ivs, self.Ts, self.has_friction
+        adaptive, u_flat, n_min, n_fixed = self.adaptive, self.u_flat, self.n_min, self.n_fixed
+        rg, Ts_stiff = self.reach_gain, self.Ts_stiff
+        qa, va, ta = np.empty(2), np.empty(2), np.empty(2)  # the stages' ABA inputs (ABA copies them)
+
+        def advance2(
+            q0: float, q1: float, v0: float, v1: float, t0: float, t1: float
+        ) -> tuple[float, float, float, float, int]:
+            def acc(x0: float, x1: float, u0: float, u1: float) -> list[float]:
+                qa[0] = x0
+                qa[1] = x1
+                va[0] = u0
+                va[1] = u1
                 if friction:
-                    ua[0] = v0 * ivs
-                    ua[1] = v1 * ivs
-                    c0, c1 = tanh(ua, out=ua).tolist()
-                    tq = ta
-                    tq[0] = t0 - Fv0 * v0 - Fc0 * c0
-                    tq[1] = t1 - Fv1 * v1 - Fc1 * c1
+                    ta[0] = t0 - Fv0 * u0 - Fc0 * tanh(u0 * ivs)
+                    ta[1] = t1 - Fv1 * u1 - Fc1 * tanh(u1 * ivs)
                 else:
-                    tq = tau
-                qa[0] = q0
-                qa[1] = q1
-                r: list[float] = aba(model, data, qa, va, tq).tolist()
+                    ta[0] = t0
+                    ta[1] = t1
+                r: list[float] = aba(model, data, qa, va, ta).tolist()
                 return r
 
-            q0, q1 = q.tolist()
-            v0, v1 = v.tolist()
             a10, a11 = acc(q0, q1, v0, v1)
             if not adaptive:
                 n = n_fixed
             elif abs(v0) - rg * abs(a10) >= u_flat and abs(v1) - rg * abs(a11) >= u_flat:
                 n = n_min  # every joint on the flat part of tanh (as in steps(); NaN goes there)
-            else:
-                n = steps(q, v, arr((a10, a11)))
+            else:  # steps() on floats
+                w0 = abs(v0) - rg * abs(a10)
+                w1 = abs(v1) - rg * abs(a11)
+                c0 = tanh(max(w0, 0.0) * ivs)
+                c1 = tanh(max(w1, 0.0) * ivs)
+                qa[0] = q0
+                qa[1] = q1
+                (m00, _), (_, m11) = minverse(model, data, qa).tolist()
+                lam = _Q_DRIFT * (
+                    (Fv0 + Fc0 * ivs * (1.0 - c0 * c0)) * m00 + (Fv1 + Fc1 * ivs * (1.0 - c1 * c1)) * m11
+                )
+                n = max(n_min, math.ceil(lam * Ts_stiff - 1e-9))
             h = Ts / n
             hh, h6 = 0.5 * h, h / 6.0
             for i in range(n):
@@ -242,9 +261,9 @@ class _Plant:
                 q1 = q1 + h6 * (v1 + v41 + 2.0 * (v21 + v31))
                 v0 = v0 + h6 * (a10 + a40 + 2.0 * (a20 + a30))
                 v1 = v1 + h6 * (a11 + a41 + 2.0 * (a21 + a31))
-            return arr((q0, q1)), arr((v0, v1)), n
+            return q0, q1, v0, v1, n
 
-        return advance_2
+        return advance2
 
 
 class _Sensor:
@@ -299,31 +318,47 @@ class _Sensor:
         self.neutral = robot.neutral()
         self.vector_space = robot.nq == robot.nv
         self.q_prev: FloatArray | None = None
-        # Two joints, encoders, no noise, backward difference (the paper's sensors): floats.
-        self.fast2 = bool(self.vector_space and nv == 2 and self.step is not None and self.noise is None)
-        self.fast2 = self.fast2 and self.backward
-        if self.fast2:
-            assert self.step is not None
-            self._s2 = self.step.tolist()
-            self._i2 = self.inv_step.tolist()
 
     def measure(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(measure_q(q), measure_v(·, v)): the same bits, on floats for the paper's sensors."""
-        if self.fast2:
-            assert self.q_prev is not None
-            (q0, q1), (s0, s1), (i0, i1) = q.tolist(), self._s2, self._i2
-            x0, x1 = q0 * i0, q1 * i1
-            try:  # round() is half-to-even as np.round; copysign keeps np.round's −0.0
-                m0 = s0 * math.copysign(round(x0), x0)
-                m1 = s1 * math.copysign(round(x1), x1)
-            except (ValueError, OverflowError):  # non-finite: the array code below
-                pass
-            else:
-                p0, p1 = self.q_prev.tolist()
-                iT = self.inv_Ts
-                return np.array((m0, m1)), np.array(((m0 - p0) * iT, (m1 - p1) * iT))
+        """(measure_q(q), measure_v(·, v))."""
         q_meas = self.measure_q(q)
         return q_meas, self.measure_v(q_meas, v)
+
+    def floats2(
+        self, q_meas: FloatArray, samples: int
+    ) -> Callable[[float, float, float, float], tuple[float, float, float, float]]:
+        """:meth:`measure` for two joints on floats: (q0, q1, v0, v1) -> (q_meas0, q_meas1, v_meas0, v_meas1).
+
+        Starts from the measurement ``q_meas`` (the previous sample of the
+        backward difference) and draws the noise of the next ``samples``
+        measurements at once: the same numbers, in the same order, as one
+        draw per sample.
+        """
+        assert self.vector_space and self.robot.nv == 2
+        p0, p1 = q_meas.tolist()
+        enc = self.step is not None
+        (s0, s1), (i0, i1) = (1.0, 1.0), (1.0, 1.0)
+        if self.step is not None:
+            (s0, s1), (i0, i1) = self.step.tolist(), self.inv_step.tolist()
+        Z = None if self.noise is None else (self.noise * self.rng.standard_normal((samples, 2))).tolist()
+        k = 0
+        backward, iT, copysign = self.backward, self.inv_Ts, math.copysign
+
+        def measure2(q0: float, q1: float, v0: float, v1: float) -> tuple[float, float, float, float]:
+            nonlocal p0, p1, k
+            if enc:  # round() is half-to-even as np.round; copysign keeps np.round's −0.0
+                x0, x1 = q0 * i0, q1 * i1
+                q0, q1 = s0 * copysign(round(x0), x0), s1 * copysign(round(x1), x1)
+            if Z is not None:
+                z = Z[k]
+                k += 1
+                q0, q1 = q0 + z[0], q1 + z[1]
+            if backward:
+                v0, v1 = (q0 - p0) * iT, (q1 - p1) * iT
+                p0, p1 = q0, q1
+            return q0, q1, v0, v1
+
+        return measure2
 
     def measure_q(self, q: FloatArray) -> FloatArray:
         """Encoder angles (rounded to the count) plus noise; q itself with ideal sensors."""
@@ -369,6 +404,7 @@ def simulate(
     divergence_speed: float = 100.0,
     raise_on_divergence: bool = False,
     progress: bool | None = None,
+    fast_path: bool = True,
 ) -> SimulationResult:
     """Simulate the sampled closed loop of ``controller`` on ``plant``.
 
@@ -434,6 +470,12 @@ def simulate(
         raise_on_divergence: raise SimulationDiverged instead of marking the result.
         progress: tqdm bar; None shows it when stderr is a terminal and the run
             takes more than 2 s of wall time.
+        fast_path: for a two-joint arm (nq = nv = 2) with a built-in controller,
+            run the fused loop on Python floats (``Controller._kernel2``): the
+            same maths as the array code, about twice as fast; results agree
+            with ``fast_path=False`` to rounding (≈1e-12 rad without encoders;
+            with encoders a count can flip, see above). ``info["fast_path"]``
+            says which loop ran.
 
     Returns:
         A :class:`~vfc_pin.SimulationResult` with one row per sample; its
@@ -512,8 +554,20 @@ def simulate(
     isfinite = math.isfinite
     speed2 = divergence_speed**2
     wall0 = time.perf_counter()
+    kernel = controller._kernel2() if fast_path and nq == nv == 2 and sensor.vector_space else None
+    if kernel is not None:
+        fused = _Loop2(kernel, model.floats2(), sensor.floats2(q_meas, N), limits, presaturated, speed2)
+        try:
+            fused.run(q, v, q_meas, v_meas, N, Ts, divergence_speed, bar)
+        finally:
+            if bar is not None:
+                bar.close()
+        n, rk4_steps, n_max = fused.n, fused.rk4_steps, fused.n_max
+        diverged, t_div, reason = fused.diverged, fused.t_div, fused.reason
+        Q, V, Qm, Vm, TC, TA, TH, internals = fused.arrays(n, reuse_theta)
+        bar = None
     try:
-        for k in range(N):
+        for k in range(N if kernel is None else 0):
             Q[k], V[k], Qm[k], Vm[k] = q, v, q_meas, v_meas
             tau_r = np.asarray(step(q_meas, v_meas), dtype=float)
             if k == 0 and tau_r.shape != (nv,):
@@ -562,9 +616,7 @@ def simulate(
                     break
                 if vmax > divergence_speed:
                     diverged, t_div = True, (k + 1) * Ts
-                    reason = (
-                        f"joint speed {vmax:.3g} rad/s exceeds divergence_speed = {divergence_speed:g} rad/s"
-                    )
+                    reason = _too_fast(vmax, divergence_speed)
                     break
             sensor.q_prev = q_meas
             q_meas, v_meas = measure(q, v)
@@ -587,6 +639,7 @@ def simulate(
         noise_std=None if noise_std is None else np.asarray(noise_std).tolist(),
         seed=seed,
         substeps="auto" if substeps is None else int(substeps),
+        fast_path=kernel is not None,
         rk4_steps=int(rk4_steps),
         max_substeps=int(n_max),
         wall_time=time.perf_counter() - wall0,
@@ -596,6 +649,105 @@ def simulate(
         if raise_on_divergence:
             raise SimulationDiverged(float(t_div), reason)
     return result
+
+
+def _too_fast(vmax: float, divergence_speed: float) -> str:
+    return f"joint speed {vmax:.3g} rad/s exceeds divergence_speed = {divergence_speed:g} rad/s"
+
+
+class _Loop2:
+    """The fused two-joint loop: controller kernel, plant and sensors on floats, rows in lists."""
+
+    def __init__(
+        self,
+        kernel: Any,
+        advance: Callable[[float, float, float, float, float, float], tuple[float, float, float, float, int]],
+        measure: Callable[[float, float, float, float], tuple[float, float, float, float]],
+        limits: FloatArray | None,
+        presaturated: bool,
+        speed2: float,
+    ) -> None:
+        self.kernel, self.advance, self.measure, self.speed2 = kernel, advance, measure, speed2
+        self.clip = None if limits is None or presaturated else tuple(limits.tolist())
+        self.states: list[tuple[float, ...]] = []  # q, v, q_meas, v_meas
+        self.rows: list[tuple[float, ...]] = []  # the kernel's rows
+        self.applied: list[tuple[float, float]] = []  # sat(τ) when the plant's limits differ
+        self.n = self.rk4_steps = self.n_max = 0
+        self.diverged, self.t_div, self.reason = False, math.nan, ""
+
+    def run(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        q_meas: FloatArray,
+        v_meas: FloatArray,
+        N: int,
+        Ts: float,
+        divergence_speed: float,
+        bar: Any,
+    ) -> None:
+        """The samples k = 0 … N − 1, as the array loop of :func:`simulate` (same divergence rules)."""
+        (q0, q1), (v0, v1) = q.tolist(), v.tolist()
+        (m0, m1), (u0, u1) = q_meas.tolist(), v_meas.tolist()
+        step, advance, measure, clip, speed2 = (
+            self.kernel.step,
+            self.advance,
+            self.measure,
+            self.clip,
+            self.speed2,
+        )
+        save, record, apply = self.states.append, self.rows.append, self.applied.append
+        isfinite = math.isfinite
+        rk4 = n_max = k = 0
+        try:
+            for k in range(N):
+                save((q0, q1, v0, v1, m0, m1, u0, u1))
+                row = step(m0, m1, u0, u1)
+                record(row)
+                t0, t1 = row[2], row[3]
+                if clip is not None:
+                    t0, t1 = min(max(t0, -clip[0]), clip[0]), min(max(t1, -clip[1]), clip[1])
+                    apply((t0, t1))
+                if not (isfinite(row[0]) and isfinite(row[1]) and isfinite(t0) and isfinite(t1)):
+                    self._stop(k * Ts, "the controller returned a non-finite torque")
+                    break
+                if k == N - 1:
+                    break
+                q0, q1, v0, v1, ns = advance(q0, q1, v0, v1, t0, t1)
+                rk4 += ns
+                if ns > n_max:
+                    n_max = ns
+                if not (v0 * v0 + v1 * v1 <= speed2 and isfinite(q0) and isfinite(q1)):
+                    if not (isfinite(q0) and isfinite(q1) and isfinite(v0) and isfinite(v1)):
+                        self._stop((k + 1) * Ts, "the plant state became non-finite")
+                        break
+                    vmax = max(abs(v0), abs(v1))
+                    if vmax > divergence_speed:
+                        self._stop((k + 1) * Ts, _too_fast(vmax, divergence_speed))
+                        break
+                m0, m1, u0, u1 = measure(q0, q1, v0, v1)
+                if bar is not None and k % 200 == 0:
+                    bar.update(min(200, N - bar.n))
+        except VfcError:  # the project's own errors (bad input, misuse) are not divergence
+            raise
+        except (RuntimeError, ValueError, OverflowError, np.linalg.LinAlgError) as exc:  # Pinocchio/Eigen
+            self._stop(k * Ts, f"{type(exc).__name__}: {exc}")
+        self.n = len(self.rows)
+        self.rk4_steps, self.n_max = rk4, n_max
+        if self.n:
+            self.kernel.sync(self.rows[-1])
+
+    def _stop(self, t: float, reason: str) -> None:
+        self.diverged, self.t_div, self.reason = True, t, reason
+
+    def arrays(self, n: int, reuse_theta: bool) -> tuple[Any, ...]:
+        """(Q, V, Qm, Vm, TC, TA, TH, internals) of the first n samples, as the array loop fills them."""
+        S = np.array(self.states[:n], dtype=float).reshape(n, 8)
+        R = np.array(self.rows[:n], dtype=float).reshape(n, 6 + 2 * len(self.kernel.names))
+        TA = R[:, 2:4] if self.clip is None else np.array(self.applied[:n], dtype=float).reshape(n, 2)
+        internals = {name: R[:, 6 + 2 * i : 8 + 2 * i] for i, name in enumerate(self.kernel.names)}
+        TH = R[:, 4:6] if reuse_theta else None  # ϑ at q_meas = q (exact sensors)
+        return S[:, 0:2], S[:, 2:4], S[:, 4:6], S[:, 6:8], R[:, 0:2], TA, TH, internals
 
 
 def _progress_bar(total: int, progress: bool | None) -> Any:
@@ -631,16 +783,36 @@ def _assemble(
     dist = np.full(n, np.nan)
     Y3 = np.empty((n, 3))
     model, data, fid = plant.model, plant.data, plant.ee_frame_id
-    fk, ufp = pin.forwardKinematics, pin.updateFramePlacement
-    for i in range(n):
-        fk(model, data, Q[i])
-        Y3[i] = ufp(model, data, fid).translation
+    # The planar field on the plant itself: one pass gives y and the J that ϑ(q) needs.
+    planar = (
+        TH is None
+        and isinstance(field, TaskToJointField)
+        and type(field).velocities is TaskToJointField.velocities
+        and field.robot is plant
+        and field.square
+        and field.damping == 0.0
+        and plant.nq == plant.nv == 2
+    )
+    if planar:
+        Js = np.empty((n, 6, 2))
+        cfj, lwa = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+        for i in range(n):
+            Js[i] = cfj(model, data, Q[i], fid, lwa)
+            Y3[i] = data.oMf[fid].translation
+    else:
+        fk, ufp = pin.forwardKinematics, pin.updateFramePlacement
+        for i in range(n):
+            fk(model, data, Q[i])
+            Y3[i] = ufp(model, data, fid).translation
     Y = np.ascontiguousarray(Y3[:, plant._axes])
     if has_d and n:
         assert tf is not None
         dist = np.asarray(tf.distances(Y), dtype=float)
     if TH is not None:
         theta = TH[:n].copy()
+    elif planar and n:
+        assert isinstance(field, TaskToJointField)
+        theta = field._velocities_from(Q, Y, np.ascontiguousarray(Js[:, plant._axes, :]))
     elif n:
         theta = np.asarray(field.velocities(Q), dtype=float)
     else:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -32,6 +33,33 @@ def _fast_vector(x: Any, n: int, name: str, meaning: str) -> FloatArray:
         except (OverflowError, ValueError):
             pass
     return vector(x, n, name, meaning)
+
+
+class Kernel2(NamedTuple):
+    """A two-joint controller as float functions: the simulator's fused hot path.
+
+    ``step(q0, q1, v0, v1)`` is one :meth:`Controller._step` on the measured
+    state and returns the row (τ_c0, τ_c1, τ0, τ1, ϑ0, ϑ1, then two floats per
+    name in ``names``: the values of :meth:`Controller.internals` after the
+    step); ``sync(row)`` writes the last row back into the controller's
+    attributes, so that after a run it is in the state ``_step`` would leave.
+    """
+
+    step: Callable[[float, float, float, float], tuple[float, ...]]
+    names: tuple[str, ...]
+    sync: Callable[[Sequence[float]], None]
+
+
+def stock(obj: object, cls: type, names: Sequence[str]) -> bool:
+    """Whether ``obj``'s class uses ``cls``'s own version of every method in ``names``."""
+    t = type(obj)
+    return all(getattr(t, n) is getattr(cls, n) for n in names)
+
+
+def matrix2(A: FloatArray) -> tuple[float, float, float, float]:
+    """A (2, 2) matrix as (a00, a01, a10, a11) floats."""
+    (a, b), (c, d) = np.asarray(A, dtype=float).tolist()
+    return a, b, c, d
 
 
 class Controller(ABC):
@@ -137,3 +165,30 @@ class Controller(ABC):
     def internals(self) -> dict[str, FloatArray]:
         """The internal signals after the last step, each (nv,)."""
         return {"e_r": self.e_r, "beta": self.beta}
+
+    def _kernel2(self) -> Kernel2 | None:
+        """The controller, from its current state, as float functions for two joints, or None.
+
+        Built-in controllers return one when nq = nv = 2 and they can (see
+        :class:`Kernel2`); the simulator then runs its fused two-joint loop.
+        Subclasses that change the law get None unless they provide their own.
+        """
+        return None
+
+    def _sat2(self) -> Callable[[float, float], tuple[float, float]] | None:
+        """sat(·) of :meth:`_saturate` on two floats, or None without limits."""
+        if self.torque_limits is None:
+            return None
+        l0, l1 = self.torque_limits.tolist()
+        n0, n1 = -l0, -l1
+
+        def sat2(t0: float, t1: float) -> tuple[float, float]:
+            return min(max(t0, n0), l0), min(max(t1, n1), l1)
+
+        return sat2
+
+    def _sync_common(self, row: Sequence[float]) -> None:
+        """Set τ_c, τ, ϑ, e_r, β from a kernel row (e_r, β being the first internals)."""
+        a = np.array
+        self.tau_command, self.tau, self.desired_velocity = a(row[0:2]), a(row[2:4]), a(row[4:6])
+        self.e_r, self.beta = a(row[6:8]), a(row[8:10])

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -11,7 +11,7 @@ import pinocchio as pin
 from .._checks import FloatArray, gain_matrix, positive_scalar, same_dims
 from ..exceptions import InputError
 from ..fields.base import JointField
-from .base import Controller
+from .base import Controller, Kernel2, matrix2, stock
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -142,6 +142,80 @@ class _ObserverVFC(Controller):
             self._Mbar_inv = np.asarray(np.linalg.inv(self.Mbar), dtype=float)
         return tau, self._Mbar_inv @ diff
 
+    #: methods a subclass must not have changed for the float kernel to be the same law
+    _KERNEL_SAFE = ("_step", "_finish", "_saturate", "_mb", "_kr", "_phi", "internals", "_kernel2")
+
+    def _pieces2(
+        self, cls: type
+    ) -> (
+        tuple[
+            Callable[[float, float, float, float], tuple[float, float, float, float]],
+            Callable[[float, float, float, float], tuple[float, float]] | None,
+            Callable[[float, float], tuple[float, float, float, float, float, float]],
+            list[float],
+        ]
+        | None
+    ):
+        """The float parts both kernels share: (field, φ̄, finish, z_arw), or None.
+
+        ``finish(τ_pi0, τ_pi1)`` is :meth:`_finish` on floats and returns
+        (τ_c0, τ_c1, τ0, τ1, corr0, corr1), corr = 0 where ``_finish`` gives None;
+        it updates the list z (∫(τ_sat − τ_c), for G_ARW) in place.
+        """
+        if (
+            self.nq != 2
+            or self.nv != 2
+            or self._Mbar_fn is not None
+            or not stock(self, cls, self._KERNEL_SAFE)
+        ):
+            return None
+        fk = self.field._floats2()
+        if fk is None:
+            return None
+        phi2 = None
+        if self.model_estimate is not None:
+            r = self.model_estimate
+            model, data, nle = r.model, r.data, pin.nonLinearEffects
+            qa, va = np.empty(2), np.empty(2)
+
+            def phi2(q0: float, q1: float, v0: float, v1: float) -> tuple[float, float]:
+                qa[0] = q0
+                qa[1] = q1
+                va[0] = v0
+                va[1] = v1
+                p0, p1 = nle(model, data, qa, va).tolist()
+                return p0, p1
+
+        sat2 = self._sat2()
+        z = self.z_arw.tolist()
+        G = None if self.arw_gain is None else matrix2(self.arw_gain)
+        Mi = matrix2(self._Mbar_inv) if self.anti_windup and self._Mbar_inv is not None else None
+        Ts = self.sample_time
+
+        def finish2(p0: float, p1: float) -> tuple[float, float, float, float, float, float]:
+            if G is None:
+                c0, c1 = p0, p1
+            else:
+                c0 = p0 + (G[0] * z[0] + G[1] * z[1])
+                c1 = p1 + (G[2] * z[0] + G[3] * z[1])
+            if sat2 is None:
+                return c0, c1, c0, c1, 0.0, 0.0
+            t0, t1 = sat2(c0, c1)
+            d0, d1 = t0 - c0, t1 - c1
+            if G is not None:
+                z[0] = z[0] + Ts * d0
+                z[1] = z[1] + Ts * d1
+            if Mi is None:
+                return c0, c1, t0, t1, 0.0, 0.0
+            return c0, c1, t0, t1, Mi[0] * d0 + Mi[1] * d1, Mi[2] * d0 + Mi[3] * d1
+
+        return fk, phi2, finish2, z
+
+    def _sync_observer(self, row: Sequence[float], z: list[float], phi: tuple[float, float]) -> None:
+        self._sync_common(row)
+        self.z_arw = np.array(z)
+        self.phi_bar = np.array(phi)
+
     def _common_reset(self) -> None:
         self.z_arw = np.zeros(self.nv)
         if self._Mbar_fn is not None:
@@ -232,6 +306,44 @@ class RobustVFC(_ObserverVFC):
         self.w = self.w + self.sample_time * (kre if corr is None else kre + corr)
         return tau
 
+    def _kernel2(self) -> Kernel2 | None:
+        """:meth:`_step` on floats for two joints (the same law, term by term; see :class:`Kernel2`)."""
+        pieces = self._pieces2(RobustVFC)
+        if pieces is None:
+            return None
+        fk, phi2, finish2, z = pieces
+        K00, K01, K10, K11 = matrix2(self.Kr)
+        M00, M01, M10, M11 = matrix2(self.Mbar)
+        xi, Ts, arw = self.xi, self.sample_time, self.arw_gain is not None
+        w0, w1 = self.w.tolist()
+        phi = (0.0, 0.0)
+
+        def step(q0: float, q1: float, v0: float, v1: float) -> tuple[float, ...]:
+            nonlocal w0, w1, phi
+            th0, th1, b0, b1 = fk(q0, q1, v0, v1)
+            e0, e1 = th0 - v0, th1 - v1
+            k0 = K00 * e0 + K01 * e1  # K_r e_r
+            k1 = K10 * e0 + K11 * e1
+            h0, h1 = (w0 + e0) / xi, (w1 + e1) / xi  # η̄ (12)
+            u0, u1 = b0 + h0 + k0, b1 + h1 + k1
+            p0, p1 = M00 * u0 + M01 * u1, M10 * u0 + M11 * u1  # M̄(β + η̄ + K_r e_r) (11)
+            if phi2 is not None:
+                phi = phi2(q0, q1, v0, v1)
+                p0, p1 = phi[0] + p0, phi[1] + p1
+            c0, c1, t0, t1, r0, r1 = finish2(p0, p1)
+            w0 = w0 + Ts * (k0 + r0)
+            w1 = w1 + Ts * (k1 + r1)
+            if arw:
+                return c0, c1, t0, t1, th0, th1, e0, e1, b0, b1, h0, h1, w0, w1, z[0], z[1]
+            return c0, c1, t0, t1, th0, th1, e0, e1, b0, b1, h0, h1, w0, w1
+
+        def sync(row: Sequence[float]) -> None:
+            self._sync_observer(row, z, phi)
+            self.eta_bar, self.w = np.array(row[10:12]), np.array(row[12:14])
+
+        names = ("e_r", "beta", "eta_bar", "w") + (("z_arw",) if arw else ())
+        return Kernel2(step, names, sync)
+
     def internals(self) -> dict[str, FloatArray]:
         """e_r, β, η̄ (of the last step) and the observer state w (for the next), (+ z_arw)."""
         return self._arw_internals({"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, "w": self.w})
@@ -315,6 +427,51 @@ class PIVFC(_ObserverVFC):
             c = d * corr if d is not None else self._Kr_inv @ corr
             self.integral = I_k + self.sample_time * (e_r + c)
         return tau
+
+    def _kernel2(self) -> Kernel2 | None:
+        """:meth:`_step` on floats for two joints (the same law, term by term; see :class:`Kernel2`)."""
+        if not stock(self, PIVFC, ("eta_bar",)):
+            return None
+        pieces = self._pieces2(PIVFC)
+        if pieces is None:
+            return None
+        fk, phi2, finish2, z = pieces
+        P00, P01, P10, P11 = matrix2(self.K_P)
+        I00, I01, I10, I11 = matrix2(self.K_I)
+        K00, K01, K10, K11 = matrix2(self.Kr)
+        R00, R01, R10, R11 = matrix2(self._Kr_inv)
+        M00, M01, M10, M11 = matrix2(self.Mbar)
+        xi, Ts, arw = self.xi, self.sample_time, self.arw_gain is not None
+        i0, i1 = self.integral.tolist()
+        prev = (i0, i1)
+        phi = (0.0, 0.0)
+
+        def step(q0: float, q1: float, v0: float, v1: float) -> tuple[float, ...]:
+            nonlocal i0, i1, prev, phi
+            th0, th1, b0, b1 = fk(q0, q1, v0, v1)
+            e0, e1 = th0 - v0, th1 - v1
+            s0 = (P00 * e0 + P01 * e1) + (I00 * i0 + I01 * i1)  # F_PI = K_P e_r + K_I ∫e_r (15)
+            s1 = (P10 * e0 + P11 * e1) + (I10 * i0 + I11 * i1)
+            p0, p1 = M00 * b0 + M01 * b1, M10 * b0 + M11 * b1  # P = M̄β (+ φ̄) (14)
+            if phi2 is not None:
+                phi = phi2(q0, q1, v0, v1)
+                p0, p1 = phi[0] + p0, phi[1] + p1
+            c0, c1, t0, t1, r0, r1 = finish2(p0 + (M00 * s0 + M01 * s1), p1 + (M10 * s0 + M11 * s1))
+            h0 = (K00 * i0 + K01 * i1 + e0) / xi  # η̄ = (K_r ∫e_r + e_r) / ξ
+            h1 = (K10 * i0 + K11 * i1 + e1) / xi
+            prev = (i0, i1)
+            i0 = i0 + Ts * (e0 + (R00 * r0 + R01 * r1))
+            i1 = i1 + Ts * (e1 + (R10 * r0 + R11 * r1))
+            if arw:
+                return c0, c1, t0, t1, th0, th1, e0, e1, b0, b1, h0, h1, i0, i1, z[0], z[1]
+            return c0, c1, t0, t1, th0, th1, e0, e1, b0, b1, h0, h1, i0, i1
+
+        def sync(row: Sequence[float]) -> None:
+            self._sync_observer(row, z, phi)
+            self.integral, self._integral_k = np.array(row[12:14]), np.array(prev)
+
+        names = ("e_r", "beta", "eta_bar", "integral") + (("z_arw",) if arw else ())
+        return Kernel2(step, names, sync)
 
     @property
     def eta_bar(self) -> FloatArray:

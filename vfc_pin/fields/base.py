@@ -11,6 +11,7 @@ Subclasses fill two methods; the shared helpers live here (pink's ``Task``).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -94,6 +95,24 @@ class JointField(ABC):
             out[i] = velocity(Q[i])
         return out
 
+    def _floats2(self) -> Callable[[float, float, float, float], tuple[float, float, float, float]] | None:
+        """For a two-joint field (nq = nv = 2): (q0, q1, v0, v1) -> (ϑ0, ϑ1, β0, β1) on floats.
+
+        The simulator's fused two-joint path calls it once per sample. The
+        default wraps :meth:`velocity_and_rate`; fields with a float kernel
+        (the square planar ``task_to_joint``) override it. None if nq, nv != 2.
+        """
+        if self.nq != 2 or self.nv != 2:
+            return None
+        var, arr = self.velocity_and_rate, np.array
+
+        def rate2(q0: float, q1: float, v0: float, v1: float) -> tuple[float, float, float, float]:
+            th, b = var(arr((q0, q1)), arr((v0, v1)))
+            (t0, t1), (b0, b1) = th.tolist(), b.tolist()
+            return t0, t1, b0, b1
+
+        return rate2
+
     # Curve information, when the field is the image of a task field.
     def task_field(self) -> TaskField | None:
         """The task-space field this joint field was mapped from, if any."""
@@ -112,12 +131,31 @@ class TaskField(ABC):
 
     dim: int
 
+    def __init_subclass__(cls, **kw: Any) -> None:
+        # A subclass that redefines the maths but not its cheaper shortcuts (ν alone, batch,
+        # floats) gets the generic shortcuts, which go through its _velocity_and_jacobian.
+        super().__init_subclass__(**kw)
+        if "_velocity_and_jacobian" in vars(cls):
+            for name in ("_velocity", "_velocity_batch", "_nu_jac2"):
+                if name not in vars(cls):
+                    setattr(cls, name, getattr(TaskField, name))
+
     @abstractmethod
     def _velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ν(y), Dν(y)) with y already checked."""
 
     def _velocity(self, y: FloatArray) -> FloatArray:
         return self._velocity_and_jacobian(y)[0]
+
+    def _nu_jac2(self, y0: float, y1: float) -> tuple[float, float, float, float, float, float]:
+        """A planar field's (ν0, ν1, Dν00, Dν01, Dν10, Dν11) at y = (y0, y1) on floats.
+
+        Default: :meth:`_velocity_and_jacobian` on arrays. A field with scalar
+        maths overrides both (the fused two-joint simulator calls this one).
+        """
+        nu, D = self._velocity_and_jacobian(np.array((y0, y1)))
+        (n0, n1), ((d00, d01), (d10, d11)) = nu.tolist(), D.tolist()
+        return n0, n1, d00, d01, d10, d11
 
     def _velocity_batch(self, Y: FloatArray) -> FloatArray:
         """ν of each row of Y, (n, dim), unchecked; default: a loop over ``_velocity``."""

@@ -67,10 +67,16 @@ class PaperCircle(ImplicitCurve2D):
         )  # fmt: skip
 
     def _velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        # not self._nu_jac2: a subclass that redefines this method gets the generic _nu_jac2
+        n0, n1, d00, d01, d10, d11 = PaperCircle._nu_jac2(self, float(y[0]), float(y[1]))
+        # a flat tuple and a reshape: cheaper than nested lists
+        return np.array((n0, n1)), np.array((d00, d01, d10, d11)).reshape(2, 2)
+
+    def _nu_jac2(self, y0: float, y1: float) -> tuple[float, float, float, float, float, float]:
         # Scalar arithmetic: this runs once per controller sample.
         cx, cy = self._c
-        d1 = float(y[0]) - cx
-        d2 = float(y[1]) - cy
+        d1 = y0 - cx
+        d2 = y1 - cy
         f = d1 * d1 + d2 * d2 - self.radius * self.radius
         g1, g2 = 2.0 * d1, 2.0 * d2
         n = max(math.sqrt(g1 * g1 + g2 * g2), 1e-12)
@@ -88,17 +94,15 @@ class PaperCircle(ImplicitCurve2D):
         dc2 = c * (-mu * s * g2 - dn2 / n)
         sg = -1.0 if self.clockwise else 1.0
         r1, r2 = -sg * g2, sg * g1  # R∇f
-        nu = np.array([-k * f * g1 + c * r1, -k * f * g2 + c * r2])
         kf2 = 2.0 * k * f
-        D = np.array(
-            (
-                -f * g1 * dk1 - k * g1 * g1 - kf2 + r1 * dc1,
-                -f * g1 * dk2 - k * g1 * g2 + r1 * dc2 - 2.0 * c * sg,
-                -f * g2 * dk1 - k * g2 * g1 + r2 * dc1 + 2.0 * c * sg,
-                -f * g2 * dk2 - k * g2 * g2 - kf2 + r2 * dc2,
-            )
-        ).reshape(2, 2)  # a flat tuple and a reshape: cheaper than nested lists
-        return nu, D
+        return (
+            -k * f * g1 + c * r1,
+            -k * f * g2 + c * r2,
+            -f * g1 * dk1 - k * g1 * g1 - kf2 + r1 * dc1,
+            -f * g1 * dk2 - k * g1 * g2 + r1 * dc2 - 2.0 * c * sg,
+            -f * g2 * dk1 - k * g2 * g1 + r2 * dc1 + 2.0 * c * sg,
+            -f * g2 * dk2 - k * g2 * g2 - kf2 + r2 * dc2,
+        )
 
     def _velocity(self, y: FloatArray) -> FloatArray:
         # ν alone: the same operations as in _velocity_and_jacobian, without Dν.

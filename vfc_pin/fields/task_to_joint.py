@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pinocchio as pin
 
 from .._checks import FloatArray, positive_scalar, same_dims
 from ..exceptions import InputError
@@ -138,6 +140,11 @@ class TaskToJointField(JointField):
         pj = self._arm.position_and_jacobian
         for i in range(n):
             Y[i], Js[i] = pj(Q[i])
+        return self._velocities_from(Q, Y, Js)
+
+    def _velocities_from(self, Q: FloatArray, Y: FloatArray, Js: FloatArray) -> FloatArray:
+        """:meth:`velocities` (square 2 x 2 case) from y(q) (n, 2) and J(q) (n, 2, 2) of each row."""
+        n = Q.shape[0]
         nu = self.field._velocity_batch(Y)
         a, b, c, d = Js[:, 0, 0], Js[:, 0, 1], Js[:, 1, 0], Js[:, 1, 1]
         det = a * d - b * c
@@ -180,6 +187,55 @@ class TaskToJointField(JointField):
 
     def _velocity_rate(self, q: FloatArray, v: FloatArray) -> FloatArray:
         return self.velocity_and_rate(q, v)[1]
+
+    def _floats2(self) -> Callable[[float, float, float, float], tuple[float, float, float, float]] | None:
+        """(q0, q1, v0, v1) -> (ϑ0, ϑ1, β0, β1): :meth:`velocity_and_rate` of the planar arm on floats.
+
+        Square, undamped, two joints (the paper's case): the same Pinocchio
+        pass for y, J, J̇ and the same closed-form J⁻¹ as the array code, with
+        the products written out; near a singularity it falls back to the
+        array code (damped). Other cases: the default wrapper.
+        """
+        if not (self.square and self.damping == 0.0 and self.nq == 2 and self.nv == 2):
+            return super()._floats2()
+        if type(self).velocity_and_rate is not TaskToJointField.velocity_and_rate:
+            return super()._floats2()  # a subclass changed the maths: use it as it is
+        nu_jac = self.field._nu_jac2
+        arm = self._arm
+        model, data, fid, (i, j) = arm.model, arm.data, arm.ee_frame_id, arm._axes
+        jtv, ufp = pin.computeJointJacobiansTimeVariation, pin.updateFramePlacement
+        gfj, gfjtv, lwa = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation, pin.LOCAL_WORLD_ALIGNED
+        s2 = self.sigma_min**2
+        qa, va = np.empty(2), np.empty(2)  # Pinocchio copies its inputs: reuse two buffers
+        damped = super()._floats2()
+        assert damped is not None
+
+        def rate2(q0: float, q1: float, v0: float, v1: float) -> tuple[float, float, float, float]:
+            qa[0] = q0
+            qa[1] = q1
+            va[0] = v0
+            va[1] = v1
+            jtv(model, data, qa, va)
+            p = ufp(model, data, fid).translation.tolist()
+            Jl = gfj(model, data, fid, lwa).tolist()
+            Dl = gfjtv(model, data, fid, lwa).tolist()
+            (a, b), (c, d) = Jl[i], Jl[j]
+            det = a * d - b * c
+            if not ((a * a + b * b + c * c + d * d) * s2 < det * det):  # as _square_inverse
+                return damped(q0, q1, v0, v1)
+            self.last_singular = False
+            n0, n1, d00, d01, d10, d11 = nu_jac(p[i], p[j])
+            ia, ib, ic, id_ = d / det, -b / det, -c / det, a / det
+            t0 = ia * n0 + ib * n1
+            t1 = ic * n0 + id_ * n1
+            y0 = a * v0 + b * v1  # ẏ = J v
+            y1 = c * v0 + d * v1
+            (e, f), (g, h) = Dl[i], Dl[j]
+            u0 = d00 * y0 + d01 * y1 - (e * t0 + f * t1)  # Dν ẏ − J̇ ϑ
+            u1 = d10 * y0 + d11 * y1 - (g * t0 + h * t1)
+            return t0, t1, ia * u0 + ib * u1, ic * u0 + id_ * u1
+
+        return rate2
 
     def near_singular(self, q: Any) -> bool:
         """Whether J(q) is singular enough that the square, undamped mapping is damped at q."""
