@@ -2,13 +2,14 @@
 
 from .base import JointField, TaskField
 from .implicit_curve_2d import ImplicitCurve2D, ellipse
-from .implicit_curve_3d import ImplicitCurve3D, circle_3d, ellipse_3d
+from .implicit_curve_3d import Circle3D, ImplicitCurve3D, circle_3d, ellipse_3d
 from .joint_point_attractor import JointPointAttractor
 from .paper_circle import PaperCircle
 from .task_point_attractor import TaskPointAttractor
 from .task_to_joint import TaskToJointField, task_to_joint
 
 __all__ = [
+    "Circle3D",
     "ImplicitCurve2D",
     "ImplicitCurve3D",
     "JointField",

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -14,8 +15,29 @@ from .base import TaskField
 from .implicit_curve_2d import _H_GRAD, _H_HESS_FROM_F, _H_HESS_FROM_GRAD, _array, _scalar
 
 
-def _skew(a: FloatArray) -> FloatArray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+def _sign(x: float) -> float:
+    """sign(x) with sign(0) = 0, as a Python float."""
+    return float((x > 0.0) - (x < 0.0))
+
+
+def _norm(a: Sequence[float]) -> float:
+    """‖a‖ of a 3-vector of floats, at least 1e-12 (the fields' floor for ‖∇f‖ and ‖t‖)."""
+    return max(math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), 1e-12)
+
+
+def _cross(a: Sequence[float], b: Sequence[float], s: float) -> tuple[float, float, float]:
+    """s (a × b) for 3-vectors of floats."""
+    return (
+        s * (a[1] * b[2] - a[2] * b[1]),
+        s * (a[2] * b[0] - a[0] * b[2]),
+        s * (a[0] * b[1] - a[1] * b[0]),
+    )
+
+
+def _diag_skew(d: float, s: float, a: Sequence[float]) -> FloatArray:
+    """d I + s [a]×, (3, 3), where [a]× b = a × b."""
+    x, y, z = s * a[0], s * a[1], s * a[2]
+    return np.array((d, -z, y, z, d, -x, -y, x, d)).reshape(3, 3)
 
 
 class ImplicitCurve3D(TaskField):
@@ -112,30 +134,33 @@ class ImplicitCurve3D(TaskField):
         return 0.5 * (H + H.T)
 
     def _velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        nu = np.zeros(3)
-        D = np.zeros((3, 3))
-        gs, Hs, fs = [], [], []
-        for i in range(2):
-            f, g, H = self._fi(i, y), self._gradi(i, y), self._hessi(i, y)
-            n = max(float(np.linalg.norm(g)), 1e-12)
-            a, s = abs(f), float(np.sign(f))
-            dn = (H @ g) / n
-            k = self.k0 / (a * n + self.eps)
-            dk = -(k * k / self.k0) * (n * s * g + a * dn)
-            nu -= k * f * g
-            D -= f * np.outer(g, dk) + k * np.outer(g, g) + k * f * H
-            gs.append(g)
-            Hs.append(H)
-            fs.append(f)
+        f1, f2 = self._fi(0, y), self._fi(1, y)
+        g1, g2 = self._gradi(0, y), self._gradi(1, y)
+        H1, H2 = self._hessi(0, y), self._hessi(1, y)
+        u1, u2 = g1.tolist(), g2.tolist()
+        k0, eps, mu = self.k0, self.eps, self.mu
+        n1, n2 = _norm(u1), _norm(u2)
+        k1 = k0 / (abs(f1) * n1 + eps)
+        k2 = k0 / (abs(f2) * n2 + eps)
+        # D(−k f ∇f) = −f ∇f Dkᵀ − k ∇f ∇fᵀ − k f H = ∇f wᵀ − k f H with, since f sign(f) = |f|,
+        # w = (k² / k0)((f |f| / ‖∇f‖) H∇f − ε∇f); sign(f) is left only in Dc, the kink.
+        w1 = (k1 * k1 / k0) * ((f1 * abs(f1) / n1) * (H1 @ g1) - eps * g1)
+        w2 = (k2 * k2 / k0) * ((f2 * abs(f2) / n2) * (H2 @ g2) - eps * g2)
         sgn = -1.0 if self.reverse else 1.0
-        t = sgn * np.cross(gs[0], gs[1])
-        Dt = sgn * (-_skew(gs[1]) @ Hs[0] + _skew(gs[0]) @ Hs[1])
-        nt = max(float(np.linalg.norm(t)), 1e-12)
-        a = abs(fs[0]) + abs(fs[1])
-        c = self.c0 * np.exp(-self.mu * a) / nt
-        dc = c * (-self.mu * (np.sign(fs[0]) * gs[0] + np.sign(fs[1]) * gs[1]) - (t @ Dt) / nt**2)
-        nu += c * t
-        D += np.outer(t, dc) + c * Dt
+        t = _cross(u1, u2, sgn)
+        nt = _norm(t)
+        c = self.c0 * math.exp(-mu * (abs(f1) + abs(f2))) / nt
+        # Dt = sgn(−[∇f2]× H1 + [∇f1]× H2) and tᵀ[a]× = (t × a)ᵀ
+        tDt = np.array(_cross(u2, t, sgn)) @ H1 + np.array(_cross(t, u1, sgn)) @ H2
+        dc = c * (-mu * (_sign(f1) * g1 + _sign(f2) * g2) - tDt / (nt * nt))
+        tv = np.array(t)
+        nu = c * tv - (k1 * f1) * g1 - (k2 * f2) * g2
+        # −k1 f1 H1 − k2 f2 H2 + c Dt = (−k1 f1 I − c sgn [∇f2]×) H1 + (−k2 f2 I + c sgn [∇f1]×) H2
+        cs = c * sgn
+        D = (
+            np.array((g1, g2, tv)).T @ np.array((w1, w2, dc))  # ∇f1 w1ᵀ + ∇f2 w2ᵀ + t Dcᵀ
+            + _diag_skew(-k1 * f1, -cs, u2) @ H1 + _diag_skew(-k2 * f2, cs, u1) @ H2
+        )  # fmt: skip
         return nu, D
 
     def levels(self, y: Any) -> FloatArray:
@@ -186,35 +211,139 @@ def _frame(normal: Any, name: str) -> tuple[FloatArray, FloatArray, FloatArray]:
     return n, u, np.cross(n, u)
 
 
-def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: Any) -> ImplicitCurve3D:
+class Circle3D(ImplicitCurve3D):
+    """A circle in space as sphere ∩ plane, travelled counter-clockwise about ``normal``.
+
+    The field of :class:`ImplicitCurve3D` for f1 = |y − c|² − r² [m²] (sphere) and
+    f2 = n̂·(y − c) [m] (plane through c), with ν and Dν of (28) in scalar arithmetic:
+    with d = y − c, ∇f1 = 2d, ∇²f1 = 2I, ∇f2 = n̂, ∇²f2 = 0, the generic terms reduce to
+    Dν = p d dᵀ − q n̂ n̂ᵀ − 2 k1 f1 I + t Dcᵀ − c σ [n̂]× with t = σ d × n̂,
+    σ = ±2 the orientation, p = 4 (k1²/k0)(2 f1 |f1| / ‖∇f1‖ − ε), q = ε k2²/k0;
+    sign(0) = 0 at the kinks of |f1|, |f2| as in the generic code. The same ν and Dν as
+    the generic class on these surfaces up to rounding, in a few µs instead of tens
+    (the controller evaluates it once per sample). The surfaces and their analytic
+    derivatives are kept for :meth:`levels`, :meth:`distance` and :meth:`curve_points`.
+
+    Args:
+        center: c [m], (3,).
+        radius: r [m], > 0.
+        normal: the plane's normal (any non-zero length).
+        **kw: ``k0``, ``c0``, ``mu``, ``eps``, ``start``, ``name`` of :class:`ImplicitCurve3D`
+            (default start c + r u, u ⟂ n̂), and ``reverse=True`` for clockwise.
+
+    Attributes:
+        center: c [m].
+        radius: r [m].
+        normal: n̂, unit.
+        reverse: as in :class:`ImplicitCurve3D` (against ∇f1 × ∇f2): True for counter-clockwise.
+    """
+
+    def __init__(self, center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: Any) -> None:
+        """Check the circle and the constants of (28)."""
+        c = vector(center, 3, "center", "(3,) [m]")
+        r = positive_scalar(radius, "radius", "m")
+        n, u, _ = _frame(normal, "normal")
+        reverse = bool(kw.pop("reverse", False))
+
+        def sphere(y: FloatArray) -> float:
+            d = y - c
+            return float(d @ d - r * r)
+
+        def plane(y: FloatArray) -> float:
+            return float(n @ (y - c))
+
+        # ∇f1 × ∇f2 = 2(y − c) × n̂ is clockwise about n̂; flip for counter-clockwise.
+        kw.setdefault("start", c + r * u)
+        kw.setdefault(
+            "name", f"circle_3d(center={c.tolist()}, radius={r:g}, normal={np.round(n, 6).tolist()})"
+        )
+        super().__init__(
+            sphere, plane,
+            grad1=lambda y: 2.0 * (y - c), grad2=lambda y: n.copy(),
+            hess1=lambda y: 2.0 * np.eye(3), hess2=lambda y: np.zeros((3, 3)),
+            reverse=not reverse, **kw,
+        )  # fmt: skip
+        self.center, self.radius, self.normal = c, r, n
+        cx, cy, cz = c.tolist()
+        nx, ny, nz = n.tolist()
+        self._c, self._n = (cx, cy, cz), (nx, ny, nz)
+        self._n2 = _norm(self._n)  # ‖∇f2‖ = 1 up to rounding
+
+    def _scalars(
+        self, y: FloatArray
+    ) -> tuple[float, float, float, float, float, float, float, float, float, float, float, float, float]:
+        """(d, f1, f2, ‖∇f1‖, k1, k2, t, ‖t‖, c) of (28) as floats, d = y − c, t oriented."""
+        cx, cy, cz = self._c
+        nx, ny, nz = self._n
+        yx, yy, yz = y.tolist()
+        dx, dy, dz = yx - cx, yy - cy, yz - cz
+        rho2 = dx * dx + dy * dy + dz * dz
+        f1 = rho2 - self.radius * self.radius
+        f2 = nx * dx + ny * dy + nz * dz
+        n1 = max(2.0 * math.sqrt(rho2), 1e-12)  # ‖∇f1‖ = 2|y − c|
+        k0, eps = self.k0, self.eps
+        k1 = k0 / (abs(f1) * n1 + eps)
+        k2 = k0 / (abs(f2) * self._n2 + eps)
+        sg = -2.0 if self.reverse else 2.0  # t = ±∇f1 × ∇f2 = sg d × n̂
+        tx, ty, tz = sg * (dy * nz - dz * ny), sg * (dz * nx - dx * nz), sg * (dx * ny - dy * nx)
+        nt = max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-12)
+        c = self.c0 * math.exp(-self.mu * (abs(f1) + abs(f2))) / nt
+        return dx, dy, dz, f1, f2, n1, k1, k2, tx, ty, tz, nt, c
+
+    def _velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        # Scalar arithmetic: this runs once per controller sample.
+        dx, dy, dz, f1, f2, n1, k1, k2, tx, ty, tz, nt, c = self._scalars(y)
+        nx, ny, nz = self._n
+        k0, eps, mu = self.k0, self.eps, self.mu
+        a1, b2 = 2.0 * k1 * f1, k2 * f2  # ν = −a1 d − b2 n̂ + c t, as in _velocity
+        # ∇f w1ᵀ − k f H of ImplicitCurve3D: w1 = (k1²/k0)(2 f1 |f1| / n1 − ε) 2d, w2 = −(ε k2²/k0) n̂
+        p = 4.0 * (k1 * k1 / k0) * (2.0 * f1 * abs(f1) / n1 - eps)
+        q = eps * k2 * k2 / k0
+        sg = -2.0 if self.reverse else 2.0
+        # Dc = c(−μ(sign(f1) 2d + sign(f2) n̂) − tᵀDt / ‖t‖²), Dt = −sg [n̂]×, tᵀDt = sg (n̂ × t)ᵀ
+        h = sg / (nt * nt)
+        m1, m2 = 2.0 * mu * _sign(f1), mu * _sign(f2)
+        dcx = -c * (m1 * dx + m2 * nx + h * (ny * tz - nz * ty))
+        dcy = -c * (m1 * dy + m2 * ny + h * (nz * tx - nx * tz))
+        dcz = -c * (m1 * dz + m2 * nz + h * (nx * ty - ny * tx))
+        w = c * sg  # c Dt = −w [n̂]×
+        px, py, pz = p * dx, p * dy, p * dz
+        qx, qy, qz = q * nx, q * ny, q * nz
+        nu = np.array((-a1 * dx - b2 * nx + c * tx, -a1 * dy - b2 * ny + c * ty, -a1 * dz - b2 * nz + c * tz))
+        D = np.array(
+            (
+                px * dx - qx * nx - a1 + tx * dcx,
+                px * dy - qx * ny + tx * dcy + w * nz,
+                px * dz - qx * nz + tx * dcz - w * ny,
+                py * dx - qy * nx + ty * dcx - w * nz,
+                py * dy - qy * ny - a1 + ty * dcy,
+                py * dz - qy * nz + ty * dcz + w * nx,
+                pz * dx - qz * nx + tz * dcx + w * ny,
+                pz * dy - qz * ny + tz * dcy - w * nx,
+                pz * dz - qz * nz - a1 + tz * dcz,
+            )
+        ).reshape(3, 3)  # a flat tuple and a reshape: cheaper than nested lists
+        return nu, D
+
+    def _velocity(self, y: FloatArray) -> FloatArray:
+        # ν alone: the same operations as in _velocity_and_jacobian, without Dν.
+        dx, dy, dz, f1, f2, _, k1, k2, tx, ty, tz, _, c = self._scalars(y)
+        nx, ny, nz = self._n
+        a1, b2 = 2.0 * k1 * f1, k2 * f2
+        return np.array(
+            (-a1 * dx - b2 * nx + c * tx, -a1 * dy - b2 * ny + c * ty, -a1 * dz - b2 * nz + c * tz)
+        )
+
+
+def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: Any) -> Circle3D:
     """A circle in space as sphere ∩ plane, travelled counter-clockwise about ``normal``.
 
     f1 = |y − c|² − r² [m²] (sphere), f2 = n̂·(y − c) [m] (plane through c);
     analytic derivatives; ``reverse=True`` for clockwise. With the default
     k0, ε the sphere attracts near the curve at k0 (2r)²/ε [1/s] (as (28)) and
-    the plane at k0/ε = 20 1/s.
+    the plane at k0/ε = 20 1/s. A :class:`Circle3D` (ν, Dν in scalar arithmetic).
     """
-    c = vector(center, 3, "center", "(3,) [m]")
-    r = positive_scalar(radius, "radius", "m")
-    n, u, _ = _frame(normal, "normal")
-    reverse = bool(kw.pop("reverse", False))
-
-    def sphere(y: FloatArray) -> float:
-        d = y - c
-        return float(d @ d - r * r)
-
-    def plane(y: FloatArray) -> float:
-        return float(n @ (y - c))
-
-    # ∇f1 × ∇f2 = 2(y − c) × n̂ is clockwise about n̂; flip for counter-clockwise.
-    kw.setdefault("start", c + r * u)
-    kw.setdefault("name", f"circle_3d(center={c.tolist()}, radius={r:g}, normal={np.round(n, 6).tolist()})")
-    return ImplicitCurve3D(
-        sphere, plane,
-        grad1=lambda y: 2.0 * (y - c), grad2=lambda y: n.copy(),
-        hess1=lambda y: 2.0 * np.eye(3), hess2=lambda y: np.zeros((3, 3)),
-        reverse=not reverse, **kw,
-    )  # fmt: skip
+    return Circle3D(center, radius, normal, **kw)
 
 
 def ellipse_3d(
