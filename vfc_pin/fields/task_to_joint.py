@@ -114,12 +114,11 @@ class TaskToJointField(JointField):
             if Jinv is not None:
                 return np.asarray(Jinv @ nu, dtype=float)
             lam = self.singular_damping
-        u = np.linalg.solve(J @ J.T + lam * lam * self._Im, nu)
-        theta = J.T @ u
-        if self.nullspace is not None:
-            tn = self.nullspace._velocity(q)
-            theta = theta + tn - J.T @ np.linalg.solve(J @ J.T + lam * lam * self._Im, J @ tn)
-        return theta
+        A = J @ J.T + lam * lam * self._Im
+        if self.nullspace is None:
+            return np.asarray(J.T @ np.linalg.solve(A, nu), dtype=float)
+        tn = self.nullspace._velocity(q)
+        return np.asarray(tn + J.T @ np.linalg.solve(A, nu - J @ tn), dtype=float)  # θ_N + J⁺(ν − J θ_N)
 
     def velocities(self, Q: Any) -> FloatArray:
         """ϑ(q) of each row of Q, (n, nq) -> (n, nv), as :meth:`velocity` row by row.
@@ -171,18 +170,19 @@ class TaskToJointField(JointField):
                 theta = Jinv @ nu
                 return theta, Jinv @ (dnu - Jd @ theta)
             lam = self.singular_damping
+        # θ = J⁺ν + N θ_N = θ_N + J⁺ r with r = ν − J θ_N, so β = β_N + J̇⁺r + J⁺(ṙ), all as
+        # matrix-vector products: J⁺x = Jᵀ A⁻¹x, J̇⁺x = J̇ᵀA⁻¹x − JᵀA⁻¹(J̇Jᵀ + JJ̇ᵀ)A⁻¹x.
         Ainv = np.linalg.inv(J @ J.T + lam * lam * self._Im)
-        Jp = J.T @ Ainv  # J⁺
-        Ad = Jd @ J.T + J @ Jd.T
-        Jpd = Jd.T @ Ainv - Jp @ Ad @ Ainv  # d(J⁺)/dt
-        theta = Jp @ nu
-        beta = Jpd @ nu + Jp @ dnu
         if self.nullspace is not None:
             tn, bn = self.nullspace.velocity_and_rate(q, v)
-            N = self._I - Jp @ J
-            Nd = -(Jpd @ J + Jp @ Jd)
-            theta = theta + N @ tn
-            beta = beta + Nd @ tn + N @ bn
+            ur = Ainv @ (nu - J @ tn)
+            theta = tn + J.T @ ur
+            s = bn + Jd.T @ ur
+        else:
+            ur = Ainv @ nu
+            theta = J.T @ ur
+            s = Jd.T @ ur
+        beta = s + J.T @ (Ainv @ (dnu - Jd @ theta - J @ s))
         return theta, beta
 
     def _velocity_rate(self, q: FloatArray, v: FloatArray) -> FloatArray:
