@@ -23,8 +23,13 @@ idle machine they agree since the simulator is single-threaded; ``--wall`` uses 
              step (the run's mean number of RK4 steps per sample), and the
              recorder's computeFrameJacobian at the true state.
   ratio      per sample / bare: how much the simulator costs over its Pinocchio floor.
-  controller the controller's ``_step`` alone per sample (replayed on the run's
-             measured states), to show which part dominates.
+  controller the controller alone per sample (replayed on the run's measured
+             states): its float kernel when the fused two-joint loop ran, else
+             ``_step``; to show which part dominates.
+  loop       which loop ran: "fused" (two joints, built-in controller: the whole
+             sample on Python floats) or "array" (the general loop).
+  array RTF  the same run with ``fast_path=False`` (the array loop), timed in the
+             same repeats: the speed-up of the fused loop is RTF / array RTF.
   sim        per sample − controller: what the simulator itself adds (plant
              integration, sensors, recording, ϑ(q) and distance at the true state).
 """
@@ -107,23 +112,35 @@ def bare_per_sample(robot: vfc.Robot, q: np.ndarray, v: np.ndarray, rk4_per_samp
 
 
 def controller_per_sample(ctrl, res: vfc.SimulationResult) -> float:
+    """The controller alone, replayed on the run's measured states, as the run called it."""
     qm, vm = res.q_measured, res.v_measured
     ctrl.reset(qm[0], vm[0])
-    step = ctrl._step
-    t0 = clock()
-    for k in range(len(res)):
-        step(qm[k], vm[k])
+    if res.info["fast_path"]:  # the fused loop calls the float kernel
+        step = ctrl._kernel2().step
+        rows = np.hstack([qm, vm]).tolist()
+        t0 = clock()
+        for r in rows:
+            step(*r)
+    else:
+        step = ctrl._step
+        t0 = clock()
+        for k in range(len(res)):
+            step(qm[k], vm[k])
     return (clock() - t0) / len(res)
 
 
 def run(name: str, case, repeat: int) -> dict:
     robot, ctrl, q0, duration, opts = case
-    walls = []
+    walls, walls_array = [], []
     res = None
-    for _ in range(repeat):
+    for _ in range(repeat):  # interleaved, so that load bursts hit both loops alike
         t0 = clock()
         res = vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, **opts)
         walls.append(clock() - t0)
+        if robot.nv == 2:
+            t0 = clock()
+            vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, fast_path=False, **opts)
+            walls_array.append(clock() - t0)
     assert res is not None and not res.diverged, res
     n = len(res)
     wall = min(walls)
@@ -144,6 +161,8 @@ def run(name: str, case, repeat: int) -> dict:
         bare_us=bare * 1e6,
         ratio=per / bare,
         controller_us=ctl * 1e6,
+        fast=bool(res.info["fast_path"]),
+        rtf_array=duration / min(walls_array) if walls_array else float("nan"),
     )
 
 
@@ -165,7 +184,8 @@ def main() -> None:
     )
     hdr = (
         f"{'case':6s} {'nv':>2s} {'T_s':>7s} {'sim s':>5s} {'time s':>7s} {'RTF':>7s} {'us/sample':>9s} "
-        f"{'RK4/smp':>7s} {'bare us':>7s} {'ratio':>6s} {'ctrl us':>7s} {'sim us':>6s} {'sim/bare':>8s}"
+        f"{'RK4/smp':>7s} {'bare us':>7s} {'ratio':>6s} {'ctrl us':>7s} {'sim us':>6s} {'sim/bare':>8s} "
+        f"{'loop':>5s} {'array RTF':>9s}"
     )
     print(hdr)
     cases = []
@@ -179,7 +199,8 @@ def main() -> None:
             f"{r['case']:6s} {r['nv']:2d} {r['Ts']:7.4f} {r['duration']:5.1f} {r['wall']:7.3f} "
             f"{r['rtf']:7.1f} {r['per_sample_us']:9.1f} {r['rk4_per_sample']:7.2f} {r['bare_us']:7.1f} "
             f"{r['ratio']:6.2f} {r['controller_us']:7.1f} {r['per_sample_us'] - r['controller_us']:6.1f} "
-            f"{(r['per_sample_us'] - r['controller_us']) / r['bare_us']:8.2f}"
+            f"{(r['per_sample_us'] - r['controller_us']) / r['bare_us']:8.2f} "
+            f"{'fused' if r['fast'] else 'array':>5s} {r['rtf_array']:9.1f}"
         )
 
 

@@ -4,6 +4,12 @@ Between samples the controller's torque is held (zero-order hold) and the
 plant, a :class:`~vfc_pin.Robot`, is integrated with Pinocchio's forward
 dynamics (ABA) by classical RK4, with a number of steps per sample chosen
 from the plant's local friction stiffness (or fixed by ``substeps``).
+
+Two loops run the samples: the general one on NumPy arrays, and for two-joint
+arms with a built-in controller a fused one (``_Loop2``) in which the
+controller's float kernel (``Controller._kernel2``), the RK4 stages and the
+sensors all work on Python floats — the same maths without a dozen (2,) arrays
+per sample, about twice as fast (``benchmarks/bench_simulate.py``).
 """
 
 from __future__ import annotations
