@@ -217,21 +217,22 @@ class _Plant:
         adaptive, u_flat, n_min, n_fixed = self.adaptive, self.u_flat, self.n_min, self.n_fixed
         rg, Ts_stiff = self.reach_gain, self.Ts_stiff
         qa, va, ta = np.empty(2), np.empty(2), np.empty(2)  # the stages' ABA inputs (ABA copies them)
+        mq, mv, mt = memoryview(qa), memoryview(va), memoryview(ta)  # writes through these are cheaper
 
         def advance2(
             q0: float, q1: float, v0: float, v1: float, t0: float, t1: float
         ) -> tuple[float, float, float, float, int]:
             def acc(x0: float, x1: float, u0: float, u1: float) -> list[float]:
-                qa[0] = x0
-                qa[1] = x1
-                va[0] = u0
-                va[1] = u1
+                mq[0] = x0
+                mq[1] = x1
+                mv[0] = u0
+                mv[1] = u1
                 if friction:
-                    ta[0] = t0 - Fv0 * u0 - Fc0 * tanh(u0 * ivs)
-                    ta[1] = t1 - Fv1 * u1 - Fc1 * tanh(u1 * ivs)
+                    mt[0] = t0 - Fv0 * u0 - Fc0 * tanh(u0 * ivs)
+                    mt[1] = t1 - Fv1 * u1 - Fc1 * tanh(u1 * ivs)
                 else:
-                    ta[0] = t0
-                    ta[1] = t1
+                    mt[0] = t0
+                    mt[1] = t1
                 r: list[float] = aba(model, data, qa, va, ta).tolist()
                 return r
 
@@ -245,8 +246,8 @@ class _Plant:
                 w1 = abs(v1) - rg * abs(a11)
                 c0 = tanh(max(w0, 0.0) * ivs)
                 c1 = tanh(max(w1, 0.0) * ivs)
-                qa[0] = q0
-                qa[1] = q1
+                mq[0] = q0
+                mq[1] = q1
                 (m00, _), (_, m11) = minverse(model, data, qa).tolist()
                 lam = _Q_DRIFT * (
                     (Fv0 + Fc0 * ivs * (1.0 - c0 * c0)) * m00 + (Fv1 + Fc1 * ivs * (1.0 - c1 * c1)) * m11

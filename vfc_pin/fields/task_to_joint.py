@@ -206,15 +206,16 @@ class TaskToJointField(JointField):
         jtv, ufp = pin.computeJointJacobiansTimeVariation, pin.updateFramePlacement
         gfj, gfjtv, lwa = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation, pin.LOCAL_WORLD_ALIGNED
         s2 = self.sigma_min**2
-        qa, va = np.empty(2), np.empty(2)  # Pinocchio copies its inputs: reuse two buffers
+        qa, va = np.empty(2), np.empty(2)  # Pinocchio copies its inputs: reuse two buffers,
+        mq, mv = memoryview(qa), memoryview(va)  # written through memoryviews (cheaper than ndarray[i] =)
         damped = super()._floats2()
         assert damped is not None
 
         def rate2(q0: float, q1: float, v0: float, v1: float) -> tuple[float, float, float, float]:
-            qa[0] = q0
-            qa[1] = q1
-            va[0] = v0
-            va[1] = v1
+            mq[0] = q0
+            mq[1] = q1
+            mv[0] = v0
+            mv[1] = v1
             jtv(model, data, qa, va)
             p = ufp(model, data, fid).translation.tolist()
             Jl = gfj(model, data, fid, lwa).tolist()
