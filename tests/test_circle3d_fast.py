@@ -264,7 +264,8 @@ def test_circle_3d_public_behaviour():
     np.testing.assert_allclose(np.linalg.norm(P - f.center, axis=1), 0.15, rtol=1e-9)
     np.testing.assert_allclose(P[:, 2], 0.5, atol=1e-9)
     assert f.distance([0.4, 0.15, 0.5]) == 0.0
-    assert f.distance([0.6, 0.0, 0.5]) == pytest.approx(0.0175 / 0.4, rel=1e-12)  # |f1| / ‖∇f1‖ in the plane
+    assert f.distance([0.6, 0.0, 0.5]) == pytest.approx(0.05, rel=1e-12)  # in the plane: |ρ − r|
+    assert f.distance([0.4, 0.0, 0.9]) == pytest.approx(np.hypot(0.4, 0.15), rel=1e-12)  # on the axis
     g = circle_3d((0.4, 0.0, 0.5), 0.15, (0.0, 0.0, 2.0), start=(0.55, 0.0, 0.5), name="ring")
     assert g.name == "ring" and "ring" in repr(g)
     np.testing.assert_array_equal(g.start, [0.55, 0.0, 0.5])
@@ -290,3 +291,21 @@ def test_errors_unchanged(kw, exc, match):
     for make in (circle_3d, Circle3D):
         with pytest.raises(exc, match=match):
             make(**kw)
+
+
+def test_circle3d_distance_is_exact_against_a_dense_sampling_of_the_circle() -> None:
+    """The closed-form distance equals the minimum over 200 000 points of the circle (tilted plane)."""
+    f = circle_3d((0.45, 0.0, 0.45), 0.12, (0.3, -0.2, 1.0))
+    n = f.normal
+    u = np.cross(n, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    th = np.linspace(0.0, 2 * np.pi, 200_000, endpoint=False)
+    P = f.center + 0.12 * (np.cos(th)[:, None] * u + np.sin(th)[:, None] * w)
+    Y = f.center + np.random.default_rng(3).uniform(-0.3, 0.3, (40, 3))
+    brute = np.array([np.min(np.linalg.norm(P - y, axis=1)) for y in Y])
+    got = f.distances(Y)
+    np.testing.assert_allclose(got, brute, rtol=0, atol=1e-8)  # the sampling's own error ~ (r Δθ)² / 8r
+    np.testing.assert_allclose(got, [f.distance(y) for y in Y], rtol=1e-15)
+    with pytest.raises(InputError, match=r"Y must be \(n, 3\)"):
+        f.distances(np.zeros((4, 2)))

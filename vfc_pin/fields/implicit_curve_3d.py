@@ -222,7 +222,8 @@ class Circle3D(ImplicitCurve3D):
     sign(0) = 0 at the kinks of |f1|, |f2| as in the generic code. The same ν and Dν as
     the generic class on these surfaces up to rounding, in a few µs instead of tens
     (the controller evaluates it once per sample). The surfaces and their analytic
-    derivatives are kept for :meth:`levels`, :meth:`distance` and :meth:`curve_points`.
+    derivatives are kept for :meth:`levels` and :meth:`curve_points`; :meth:`distance` is the
+    exact distance to the circle (the generic class's is first-order).
 
     Args:
         center: c [m], (3,).
@@ -333,6 +334,21 @@ class Circle3D(ImplicitCurve3D):
         return np.array(
             (-a1 * dx - b2 * nx + c * tx, -a1 * dy - b2 * ny + c * ty, -a1 * dz - b2 * nz + c * tz)
         )
+
+    def distance(self, y: Any) -> float:
+        """Exact distance [m] to the circle: √(h² + (ρ − r)²), h = n̂·(y − c), ρ = ‖y − c − h n̂‖."""
+        y = vector(y, 3, "y", "(3,) task position")
+        return float(self.distances(y[None, :])[0])
+
+    def distances(self, Y: Any) -> FloatArray:
+        """:meth:`distance` of each row of Y, (n, 3) -> (n,) [m], vectorised (the recorder's pass)."""
+        Y = np.asarray(Y, dtype=float)
+        if Y.ndim != 2 or Y.shape[1] != 3:
+            raise InputError(f"Y must be (n, 3), got shape {Y.shape}", "Y")
+        D = Y - self.center
+        h = D @ self.normal  # height above the plane
+        rho = np.linalg.norm(D - h[:, None] * self.normal, axis=1)  # distance from the axis
+        return np.asarray(np.hypot(h, rho - self.radius), dtype=float)
 
 
 def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: Any) -> Circle3D:

@@ -123,23 +123,35 @@ class TaskToJointField(JointField):
     def velocities(self, Q: Any) -> FloatArray:
         """ϑ(q) of each row of Q, (n, nq) -> (n, nv), as :meth:`velocity` row by row.
 
-        Square 2 x 2 undamped case (the planar arm): one Pinocchio pass per row
-        for y and J, then ν of all rows at once and the closed-form J⁻¹ν
-        vectorised; rows near a singularity go through ``_velocity``. Other
-        cases loop over ``_velocity``.
+        One Pinocchio pass per row for y and J, then the rest for all rows at
+        once: ν of every row, and either the closed-form J⁻¹ν (square 2 x 2
+        undamped, the planar arm; rows near a singularity go through
+        ``_velocity``) or damped least squares θ_N + Jᵀ(JJᵀ + λ²I)⁻¹(ν − J θ_N)
+        by stacked solves (damped or redundant arms). Other square undamped
+        arms loop over ``_velocity``.
         """
         Q = np.asarray(Q, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self.nq:
             raise InputError(f"Q must be (n, {self.nq}), got shape {Q.shape}", "Q")
-        if not (self.square and self.damping == 0.0 and self.nv == 2) or Q.shape[0] == 0:
+        planar = self.square and self.damping == 0.0 and self.nv == 2
+        if not (planar or self.damping > 0.0) or Q.shape[0] == 0:
             return super().velocities(Q)
-        n = Q.shape[0]
-        Y = np.empty((n, 2))
-        Js = np.empty((n, 2, 2))
+        n, m = Q.shape[0], self._arm.task_dim
+        Y = np.empty((n, m))
+        Js = np.empty((n, m, self.nv))
         pj = self._arm.position_and_jacobian
         for i in range(n):
             Y[i], Js[i] = pj(Q[i])
-        return self._velocities_from(Q, Y, Js)
+        if planar:
+            return self._velocities_from(Q, Y, Js)
+        r = self.field._velocity_batch(Y)
+        tn = None if self.nullspace is None else np.asarray(self.nullspace.velocities(Q), dtype=float)
+        if tn is not None:
+            r = r - np.matmul(Js, tn[:, :, None])[:, :, 0]
+        JT = np.swapaxes(Js, 1, 2)
+        A = np.matmul(Js, JT) + (self.damping**2) * self._Im
+        theta = np.matmul(JT, np.linalg.solve(A, r[:, :, None]))[:, :, 0]
+        return theta if tn is None else tn + theta
 
     def _velocities_from(self, Q: FloatArray, Y: FloatArray, Js: FloatArray) -> FloatArray:
         """:meth:`velocities` (square 2 x 2 case) from y(q) (n, 2) and J(q) (n, 2, 2) of each row."""
