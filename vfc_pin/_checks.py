@@ -93,3 +93,11 @@ def same_dims(argument: str, what: str, dims: tuple[int, int], expected: tuple[i
         raise InputError(
             f"{argument} {what} (nq, nv) = {tuple(dims)}, but {other} has {tuple(expected)}", argument
         )
+
+
+def float_view(a: FloatArray) -> Any:
+    """A memoryview of a float64 array: item writes through it are cheaper than ``a[i] = x``.
+
+    Typed Any: typeshed's memoryview takes only ints (the hot loops write floats).
+    """
+    return memoryview(a)  # type: ignore[arg-type]

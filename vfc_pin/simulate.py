@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._checks import FloatArray, positive_scalar, same_dims, vector
+from ._checks import FloatArray, float_view, positive_scalar, same_dims, vector
 from .control.base import Controller
 from .control.inverse_dynamics import InverseDynamicsVFC
 from .control.robust import PIVFC, RobustVFC
@@ -217,7 +217,7 @@ class _Plant:
         adaptive, u_flat, n_min, n_fixed = self.adaptive, self.u_flat, self.n_min, self.n_fixed
         rg, Ts_stiff = self.reach_gain, self.Ts_stiff
         qa, va, ta = np.empty(2), np.empty(2), np.empty(2)  # the stages' ABA inputs (ABA copies them)
-        mq, mv, mt = memoryview(qa), memoryview(va), memoryview(ta)  # writes through these are cheaper
+        mq, mv, mt = float_view(qa), float_view(va), float_view(ta)
 
         def advance2(
             q0: float, q1: float, v0: float, v1: float, t0: float, t1: float

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._checks import FloatArray, positive_scalar, same_dims
+from .._checks import FloatArray, float_view, positive_scalar, same_dims
 from ..exceptions import InputError
 from .base import JointField, TaskField, check_dim
 
@@ -218,8 +218,8 @@ class TaskToJointField(JointField):
         jtv, ufp = pin.computeJointJacobiansTimeVariation, pin.updateFramePlacement
         gfj, gfjtv, lwa = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation, pin.LOCAL_WORLD_ALIGNED
         s2 = self.sigma_min**2
-        qa, va = np.empty(2), np.empty(2)  # Pinocchio copies its inputs: reuse two buffers,
-        mq, mv = memoryview(qa), memoryview(va)  # written through memoryviews (cheaper than ndarray[i] =)
+        qa, va = np.empty(2), np.empty(2)  # Pinocchio copies its inputs: reuse two buffers
+        mq, mv = float_view(qa), float_view(va)
         damped = super()._floats2()
         assert damped is not None
 
