@@ -123,12 +123,23 @@ def run_case(name, robot, jf, Mbar, xi, Ts, q, v, repeat: int) -> None:
             fns[f"{label} _step{suffix}"] = lambda c=c: c._step(q, v)
         rob = ctrls["RobustVFC"]
         fns[f"RobustVFC step{suffix}"] = lambda rob=rob: rob.step(q, v)
+    if robot.nq == robot.nv == 2:  # the float kernels of the simulator's fused two-joint loop
+        args = (*q.tolist(), *v.tolist())
+        rate2 = jf._floats2()
+        fns["field _floats2() kernel"] = lambda r=rate2, a=args: r(*a)
+        for label, c in controllers(jf).items():
+            if not label.startswith("RobustVFC, φ̄"):  # a callable M̄(q): no kernel, the array loop
+                c.reset(q, v)
+                kernel = c._kernel2()
+                fns[f"{label} _kernel2().step"] = lambda k=kernel, a=args: k.step(*a)
     t = interleaved_best(fns, repeat)
     t_pin, t_field = t["pin(rate): the 4 calls"], t["field velocity_and_rate"]
     for label, tt in t.items():
         extra = ""
         if "frozen" in label:
             extra = f"{tt * 1e6:14.2f}"
+        elif "kernel2" in label:
+            extra = f"{(tt - t['field _floats2() kernel']) * 1e6:14.2f}"
         elif "step" in label:
             extra = f"{(tt - t_field) * 1e6:14.2f}"
         print(f"{name:<28} {label:<44} {tt * 1e6:9.2f} {tt / t_pin:7.1f} {extra}")

@@ -93,6 +93,11 @@ def main() -> None:
             ("velocity_and_rate(q, v)", t_hot, t_rate),
             ("velocity(q) + velocity_rate(q, v)", t_pub, t_rate + t_vel),
         ]
+        if robot.nq == robot.nv == 2:  # the float kernel of the simulator's fused two-joint loop
+            rate2, args = jf._floats2(), (*q.tolist(), *v.tolist())
+            rows.append(
+                ("_floats2() kernel (fused loop)", best(lambda rate2=rate2, a=args: rate2(*a), r), t_rate)
+            )
         for label, t, base in rows:
             print(f"{name:<28} {label:<34} {t * us:9.2f} {base * us:8.2f} {t / base:7.1f}")
             name = ""  # the case's name on its first row only
