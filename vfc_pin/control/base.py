@@ -39,7 +39,7 @@ class Kernel2(NamedTuple):
     """A two-joint controller as float functions: the simulator's fused hot path.
 
     ``step(q0, q1, v0, v1)`` is one :meth:`Controller._step` on the measured
-    state and returns the row (τ_c0, τ_c1, τ0, τ1, ϑ0, ϑ1, then two floats per
+    state [rad, rad/s] and returns the row (τ_c0, τ_c1, τ0, τ1 [N m], ϑ0, ϑ1 [rad/s], then two floats per
     name in ``names``: the values of :meth:`Controller.internals` after the
     step); ``sync(row)`` writes the last row back into the controller's
     attributes, so that after a run it is in the state ``_step`` would leave.

@@ -96,7 +96,7 @@ class JointField(ABC):
         return out
 
     def _floats2(self) -> Callable[[float, float, float, float], tuple[float, float, float, float]] | None:
-        """For a two-joint field (nq = nv = 2): (q0, q1, v0, v1) -> (ϑ0, ϑ1, β0, β1) on floats.
+        """Two joints (nq = nv = 2): (q0, q1 [rad], v0, v1 [rad/s]) -> (ϑ0, ϑ1 [rad/s], β0, β1 [rad/s²]).
 
         The simulator's fused two-joint path calls it once per sample. The
         default wraps :meth:`velocity_and_rate`; fields with a float kernel
@@ -148,7 +148,7 @@ class TaskField(ABC):
         return self._velocity_and_jacobian(y)[0]
 
     def _nu_jac2(self, y0: float, y1: float) -> tuple[float, float, float, float, float, float]:
-        """A planar field's (ν0, ν1, Dν00, Dν01, Dν10, Dν11) at y = (y0, y1) on floats.
+        """A planar field's (ν0, ν1 [m/s], Dν00, Dν01, Dν10, Dν11 [1/s]) at y = (y0, y1) [m] on floats.
 
         Default: :meth:`_velocity_and_jacobian` on arrays. A field with scalar
         maths overrides both (the fused two-joint simulator calls this one).
