@@ -137,7 +137,7 @@ def test_fused_loop_reports_divergence_as_the_array_loop(arm, jf) -> None:
     assert a.diverged_reason == b.diverged_reason
     assert abs(a.diverged_time - b.diverged_time) <= 0.0025 + 1e-12
     assert np.isfinite(a.q).all() and np.isfinite(a.v).all()
-    assert "diverged" in str(a.summary()).lower() or a.summary().get("diverged")
+    assert a.summary()["diverged"] is True and a.summary()["diverged_reason"] == a.diverged_reason
 
 
 @pytest.mark.parametrize(
