@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._checks import FloatArray, float_view, positive_scalar, same_dims, vector
-from .control.base import Controller
+from .control.base import Controller, Kernel2
 from .control.inverse_dynamics import InverseDynamicsVFC
 from .control.robust import PIVFC, RobustVFC
 from .control.saturation import check_limits
@@ -527,9 +527,6 @@ def simulate(
 
     N = int(round(duration / Ts)) + 1
     nq, nv = plant.nq, plant.nv
-    Q, V = np.empty((N, nq)), np.empty((N, nv))
-    Qm, Vm = np.empty((N, nq)), np.empty((N, nv))
-    TC, TA = np.empty((N, nv)), np.empty((N, nv))
     TH: FloatArray | None = None  # ϑ(q) at the true q, when the controller computed it there
     internals: dict[str, FloatArray] = {}
 
@@ -543,10 +540,6 @@ def simulate(
     diverged, t_div, reason = False, float("nan"), ""
     k = n = 0  # n: samples fully recorded
     rk4_steps = n_max = 0
-    step = controller._step
-    advance = model.advancer()
-    measure = sensor.measure
-    neg_limits = None if limits is None else -limits
     # A built-in controller returns its own sat(τ_c) (``_saturate``): with the plant's limits
     # equal to the controller's, saturating it again is the identity.
     ctrl_limits = controller.torque_limits
@@ -572,70 +565,77 @@ def simulate(
         n, rk4_steps, n_max = fused.n, fused.rk4_steps, fused.n_max
         diverged, t_div, reason = fused.diverged, fused.t_div, fused.reason
         Q, V, Qm, Vm, TC, TA, TH, internals = fused.arrays(n, reuse_theta)
-        bar = None
-    try:
-        for k in range(N if kernel is None else 0):
-            Q[k], V[k], Qm[k], Vm[k] = q, v, q_meas, v_meas
-            tau_r = np.asarray(step(q_meas, v_meas), dtype=float)
-            if k == 0 and tau_r.shape != (nv,):
-                raise InputError(
-                    f"the controller returned a torque of shape {tau_r.shape}, expected ({nv},)", "controller"
-                )
-            # The commanded torque: the controller's own before saturation, if it saturated.
-            tau_c = controller.tau_command if controller.tau is tau_r else tau_r
-            if tau_r is controller.tau and presaturated:
-                tau = tau_r  # sat(·) with the same limits again would give the same bits
-            elif neg_limits is None or limits is None:
-                tau = tau_r
-            else:
-                tau = np.minimum(np.maximum(tau_r, neg_limits), limits)  # saturate(tau_r, limits)
-            TC[k], TA[k] = tau_c, tau
-            if k == 0:
-                internals = {
-                    name: np.empty((N,) + np.shape(val)) for name, val in controller.internals().items()
-                }
-                if reuse_theta:
-                    th0 = np.asarray(controller.desired_velocity, dtype=float)
-                    reuse_theta = th0.shape == (nv,) and bool(
-                        np.allclose(th0, controller.field._velocity(q), rtol=1e-9, atol=1e-12)
+    else:
+        Q, V = np.empty((N, nq)), np.empty((N, nv))
+        Qm, Vm = np.empty((N, nq)), np.empty((N, nv))
+        TC, TA = np.empty((N, nv)), np.empty((N, nv))
+        step, advance, measure = controller._step, model.advancer(), sensor.measure
+        neg_limits = None if limits is None else -limits
+        try:
+            for k in range(N):
+                Q[k], V[k], Qm[k], Vm[k] = q, v, q_meas, v_meas
+                tau_r = np.asarray(step(q_meas, v_meas), dtype=float)
+                if k == 0 and tau_r.shape != (nv,):
+                    raise InputError(
+                        f"the controller returned a torque of shape {tau_r.shape}, expected ({nv},)",
+                        "controller",
                     )
-                    TH = np.empty((N, nv)) if reuse_theta else None
-            for name, val in controller.internals().items():
-                internals[name][k] = val
-            if TH is not None:
-                TH[k] = controller.desired_velocity
-            n = k + 1
-            if not (isfinite(tau_c.dot(tau_c)) and isfinite(tau.dot(tau))) and not (
-                np.isfinite(tau_c).all() and np.isfinite(tau).all()
-            ):
-                diverged, t_div, reason = True, k * Ts, "the controller returned a non-finite torque"
-                break
-            if k == N - 1:
-                break
-            q, v, ns = advance(q, v, tau)
-            rk4_steps += ns
-            n_max = max(n_max, ns)
-            # Fast path: |v|² <= speed² implies max |v_i| <= speed (and finite).
-            if not (v.dot(v) <= speed2 and isfinite(q.dot(q))):
-                vmax = float(np.max(np.abs(v)))
-                if not (np.isfinite(q).all() and np.isfinite(v).all()):
-                    diverged, t_div, reason = True, (k + 1) * Ts, "the plant state became non-finite"
+                # The commanded torque: the controller's own before saturation, if it saturated.
+                tau_c = controller.tau_command if controller.tau is tau_r else tau_r
+                if tau_r is controller.tau and presaturated:
+                    tau = tau_r  # sat(·) with the same limits again would give the same bits
+                elif neg_limits is None or limits is None:
+                    tau = tau_r
+                else:
+                    tau = np.minimum(np.maximum(tau_r, neg_limits), limits)  # saturate(tau_r, limits)
+                TC[k], TA[k] = tau_c, tau
+                if k == 0:
+                    internals = {
+                        name: np.empty((N,) + np.shape(val)) for name, val in controller.internals().items()
+                    }
+                    if reuse_theta:
+                        th0 = np.asarray(controller.desired_velocity, dtype=float)
+                        reuse_theta = th0.shape == (nv,) and bool(
+                            np.allclose(th0, controller.field._velocity(q), rtol=1e-9, atol=1e-12)
+                        )
+                        TH = np.empty((N, nv)) if reuse_theta else None
+                for name, val in controller.internals().items():
+                    internals[name][k] = val
+                if TH is not None:
+                    TH[k] = controller.desired_velocity
+                n = k + 1
+                if not (isfinite(tau_c.dot(tau_c)) and isfinite(tau.dot(tau))) and not (
+                    np.isfinite(tau_c).all() and np.isfinite(tau).all()
+                ):
+                    diverged, t_div, reason = True, k * Ts, "the controller returned a non-finite torque"
                     break
-                if vmax > divergence_speed:
-                    diverged, t_div = True, (k + 1) * Ts
-                    reason = _too_fast(vmax, divergence_speed)
+                if k == N - 1:
                     break
-            sensor.q_prev = q_meas
-            q_meas, v_meas = measure(q, v)
-            if bar is not None and k % 200 == 0:
-                bar.update(min(200, N - bar.n))
-    except VfcError:  # the project's own errors (bad input, misuse) are not divergence
-        raise
-    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio/Eigen failures
-        diverged, t_div, reason = True, k * Ts, f"{type(exc).__name__}: {exc}"
-    finally:
-        if bar is not None:
-            bar.close()
+                q, v, ns = advance(q, v, tau)
+                rk4_steps += ns
+                n_max = max(n_max, ns)
+                # Fast path: |v|² <= speed² implies max |v_i| <= speed (and finite).
+                if not (v.dot(v) <= speed2 and isfinite(q.dot(q))):
+                    vmax = float(np.max(np.abs(v)))
+                    if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                        diverged, t_div, reason = True, (k + 1) * Ts, "the plant state became non-finite"
+                        break
+                    if vmax > divergence_speed:
+                        diverged, t_div = True, (k + 1) * Ts
+                        reason = _too_fast(vmax, divergence_speed)
+                        break
+                sensor.q_prev = q_meas
+                q_meas, v_meas = measure(q, v)
+                if bar is not None and k % 200 == 0:
+                    bar.update(min(200, N - bar.n))
+        except VfcError:  # the project's own errors (bad input, misuse) are not divergence
+            raise
+        except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio/Eigen failures
+            diverged, t_div, reason = True, k * Ts, f"{type(exc).__name__}: {exc}"
+        finally:
+            if bar is not None:
+                bar.close()
+
     result = _assemble(plant, controller, Ts, n, Q, V, Qm, Vm, TC, TA, TH, internals, limits)
     result.info.update(
         controller=repr(controller),
@@ -667,7 +667,7 @@ class _Loop2:
 
     def __init__(
         self,
-        kernel: Any,
+        kernel: Kernel2,
         advance: Callable[[float, float, float, float, float, float], tuple[float, float, float, float, int]],
         measure: Callable[[float, float, float, float], tuple[float, float, float, float]],
         limits: FloatArray | None,
