@@ -16,6 +16,14 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 
+def _regular2(a: Any, b: Any, c: Any, d: Any, det: Any, s2: float) -> Any:
+    """Whether J = [[a, b], [c, d]] (det = ad − bc) has 1/‖J⁻¹‖_F > σ_min (s2 = σ_min²); floats or arrays.
+
+    For 2 x 2, ‖J⁻¹‖_F = ‖J‖_F / |det|, so no inverse is needed; NaN gives False.
+    """
+    return (a * a + b * b + c * c + d * d) * s2 < det * det
+
+
 class TaskToJointField(JointField):
     """ϑ(q) = J(q)⁺ ν(y(q)) + N(q) ϑ_N(q), with its analytic rate β = Dϑ(q)·v.
 
@@ -79,7 +87,6 @@ class TaskToJointField(JointField):
         self.sigma_min = positive_scalar(sigma_min, "sigma_min")
         self.singular_damping = positive_scalar(singular_damping, "singular_damping", "m")
         self.last_singular = False
-        self._I = np.eye(robot.nv)
         self._Im = np.eye(m)
 
     def task_field(self) -> TaskField:
@@ -91,8 +98,7 @@ class TaskToJointField(JointField):
         if J.shape == (2, 2):  # closed form: the planar arm's hot path
             (a, b), (c, d) = J.tolist()
             det = a * d - b * c
-            # ‖J⁻¹‖_F = ‖J‖_F / |det| for 2 x 2
-            self.last_singular = not ((a * a + b * b + c * c + d * d) * self.sigma_min**2 < det * det)
+            self.last_singular = not _regular2(a, b, c, d, det, self.sigma_min**2)
             if self.last_singular:
                 return None
             return np.array((d / det, -b / det, -c / det, a / det)).reshape(2, 2)
@@ -159,7 +165,7 @@ class TaskToJointField(JointField):
         nu = self.field._velocity_batch(Y)
         a, b, c, d = Js[:, 0, 0], Js[:, 0, 1], Js[:, 1, 0], Js[:, 1, 1]
         det = a * d - b * c
-        regular = (a * a + b * b + c * c + d * d) * self.sigma_min**2 < det * det
+        regular = _regular2(a, b, c, d, det, self.sigma_min**2)
         Jinv = np.empty((n, 2, 2))
         with np.errstate(divide="ignore", invalid="ignore"):  # singular rows are redone below
             Jinv[:, 0, 0], Jinv[:, 0, 1], Jinv[:, 1, 0], Jinv[:, 1, 1] = d / det, -b / det, -c / det, a / det
@@ -234,7 +240,7 @@ class TaskToJointField(JointField):
             Dl = gfjtv(model, data, fid, lwa).tolist()
             (a, b), (c, d) = Jl[i], Jl[j]
             det = a * d - b * c
-            if not ((a * a + b * b + c * c + d * d) * s2 < det * det):  # as _square_inverse
+            if not _regular2(a, b, c, d, det, s2):
                 return damped(q0, q1, v0, v1)
             self.last_singular = False
             n0, n1, d00, d01, d10, d11 = nu_jac(p[i], p[j])
