@@ -128,7 +128,7 @@ class _Plant:
         Classical RK4 on (q, q̇), ``steps()`` steps of h = T_s / steps; on a
         configuration manifold (nq != nv) the position updates are q ⊕ (h · velocity).
         Everything the stages need is bound here once (the hot path of the simulator).
-        Two joints use ``_advancer_2`` (same bits) unless ``generic``.
+        Two joints use ``_advancer_2`` (the same maths on floats) unless ``generic``.
         """
         model, data, aba, integrate, tanh = self.model, self.data, pin.aba, pin.integrate, np.tanh
         Fv, Fc, ivs, Ts, steps = self.Fv, self.Fc, self.ivs, self.Ts, self.steps
@@ -143,29 +143,18 @@ class _Plant:
             def acc(q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
                 return aba(model, data, q, v, tau)
 
-        def advance_vector(
-            q: FloatArray, v: FloatArray, tau: FloatArray
-        ) -> tuple[FloatArray, FloatArray, int]:
-            a1 = acc(q, v, tau)
-            n = steps(q, v, a1)
-            h = Ts / n
-            hh, h6 = 0.5 * h, h / 6.0
-            for i in range(n):
-                if i:
-                    a1 = acc(q, v, tau)
-                v2 = v + hh * a1
-                a2 = acc(q + hh * v, v2, tau)
-                v3 = v + hh * a2
-                a3 = acc(q + hh * v2, v3, tau)
-                v4 = v + h * a3
-                a4 = acc(q + h * v3, v4, tau)
-                q = q + h6 * (v + v4 + 2.0 * (v2 + v3))
-                v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
-            return q, v, n
+        plus: Callable[[FloatArray, FloatArray], FloatArray]
+        if self.vector_space:
 
-        def advance_manifold(
-            q: FloatArray, v: FloatArray, tau: FloatArray
-        ) -> tuple[FloatArray, FloatArray, int]:
+            def plus(q: FloatArray, dq: FloatArray) -> FloatArray:
+                return q + dq
+
+        else:
+
+            def plus(q: FloatArray, dq: FloatArray) -> FloatArray:
+                return integrate(model, q, dq)  # q ⊕ dq on the configuration manifold
+
+        def advance(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
             a1 = acc(q, v, tau)
             n = steps(q, v, a1)
             h = Ts / n
@@ -174,23 +163,23 @@ class _Plant:
                 if i:
                     a1 = acc(q, v, tau)
                 v2 = v + hh * a1
-                a2 = acc(integrate(model, q, hh * v), v2, tau)
+                a2 = acc(plus(q, hh * v), v2, tau)
                 v3 = v + hh * a2
-                a3 = acc(integrate(model, q, hh * v2), v3, tau)
+                a3 = acc(plus(q, hh * v2), v3, tau)
                 v4 = v + h * a3
-                a4 = acc(integrate(model, q, h * v3), v4, tau)
-                q = integrate(model, q, h6 * (v + v4 + 2.0 * (v2 + v3)))
+                a4 = acc(plus(q, h * v3), v4, tau)
+                q = plus(q, h6 * (v + v4 + 2.0 * (v2 + v3)))
                 v = v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
             return q, v, n
 
         if self.vector_space and self.model.nv == 2 and not generic:
             return self._advancer_2()
-        return advance_vector if self.vector_space else advance_manifold
+        return advance
 
     def _advancer_2(
         self,
     ) -> Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]:
-        """``advance_vector`` for two joints, through :meth:`floats2` (arrays in and out)."""
+        """:meth:`advancer` for two joints, through :meth:`floats2` (arrays in and out)."""
         adv, arr = self.floats2(), np.array
 
         def advance_2(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
@@ -203,7 +192,7 @@ class _Plant:
     def floats2(
         self,
     ) -> Callable[[float, float, float, float, float, float], tuple[float, float, float, float, int]]:
-        """``advance_vector`` for two joints on floats: (q0, q1, v0, v1, τ0, τ1) -> (q0, q1, v0, v1, steps).
+        """:meth:`advancer` for two joints on floats: (q0, q1, v0, v1, τ0, τ1) -> (q0, q1, v0, v1, steps).
 
         The same RK4 and step rule; each stage fills the (2,) arrays that ABA
         takes, and the sums and products of RK4 and of the friction are float
