@@ -636,12 +636,22 @@ def payload_study(
 
 
 # --------------------------------------------------------------------------- CLI
-def _executor(args: argparse.Namespace) -> tuple[Any, int | None]:
+def _common_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The study keywords from the options that :func:`_common` adds."""
     if args.scheduler:
-        return args.scheduler, None
-    if args.workers == 1:
-        return "serial", None
-    return None, args.workers
+        executor, workers = args.scheduler, None
+    elif args.workers == 1:
+        executor, workers = "serial", None
+    else:
+        executor, workers = None, args.workers
+    return dict(
+        duration=args.duration,
+        transient=args.transient,
+        executor=executor,
+        max_workers=workers,
+        out=args.out,
+        figure=not args.no_figure,
+    )
 
 
 def _common(p: argparse.ArgumentParser, duration: float) -> None:
@@ -665,18 +675,12 @@ def _print(res: StudyResult) -> int:
 
 
 def _cli_xi(args: argparse.Namespace) -> int:
-    ex, w = _executor(args)
     res = xi_study(
         args.xi,
         n=args.n,
         xi_range=(args.xi_min, args.xi_max),
         refine=args.refine,
-        duration=args.duration,
-        transient=args.transient,
-        executor=ex,
-        max_workers=w,
-        out=args.out,
-        figure=not args.no_figure,
+        **_common_kwargs(args),
     )
     cols = [
         "xi",
@@ -692,31 +696,19 @@ def _cli_xi(args: argparse.Namespace) -> int:
 
 
 def _cli_initial(args: argparse.Namespace) -> int:
-    ex, w = _executor(args)
     res = initial_study(
         args.n,
         xi=args.xi,
-        duration=args.duration,
-        transient=args.transient,
-        executor=ex,
-        max_workers=w,
-        out=args.out,
-        figure=not args.no_figure,
+        **_common_kwargs(args),
     )
     return _print(res)
 
 
 def _cli_payload(args: argparse.Namespace) -> int:
-    ex, w = _executor(args)
     res = payload_study(
         args.masses,
         xi=args.xi,
-        duration=args.duration,
-        transient=args.transient,
-        executor=ex,
-        max_workers=w,
-        out=args.out,
-        figure=not args.no_figure,
+        **_common_kwargs(args),
     )
     cols = [
         "xi",
