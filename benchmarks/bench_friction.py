@@ -11,8 +11,10 @@ K_r = 6.6, ξ = 0.2 s, torque limits, backward-difference velocities), at T_s = 
          F_v = (2, 2, 1.5, 1.5, 0.5, 0.5, 0.5), F_c = (5, 5, 3, 3, 1, 1, 1).
   paper  the paper's experiment (``vfc_pin.paper``, 20 s, the fast2 engine and the reference loop).
 
-For each: the frictionless run of the same arm ("none"), ``friction=True`` (stick-slip, "coulomb")
+For each: the frictionless run of the same arm ("none"), ``friction=True`` (stick-slip, "coulomb"),
+the same on the reference loop ("coulomb/r", ``engine="reference"``: what the fastn engine gains)
 and, on a shorter run, ``friction="smooth"`` (tanh, v_s = 0.02 rad/s: the former model).
+``engine`` is the engine ``simulate`` ran (``auto`` picks fastn for these arms).
 
 Figures (CPU time, ``time.process_time``, the minimum over ``--repeat`` interleaved runs):
   RTF        simulated time / time.
@@ -100,21 +102,27 @@ def run_arm(name: str, Ts: float, duration: float, smooth_duration: float, repea
     robot, jf, q0 = arm_case(name)
     Mbar = vfc.tuning.suggest_mbar(robot).diagonal
     opts = dict(torque_limits=True, velocity="backward_difference", progress=False)
-    plans = [("none", False, duration), ("coulomb", True, duration)]
+    plans = [
+        ("none", False, duration, "auto"),
+        ("coulomb", True, duration, "auto"),
+        ("coulomb/r", True, duration, "reference"),  # the same run on the reference loop
+    ]
     if smooth_duration > 0:
-        plans.append(("smooth", "smooth", smooth_duration))
+        plans.append(("smooth", "smooth", smooth_duration, "auto"))
     times: dict[str, list[float]] = {p[0]: [] for p in plans}
     results = {}
     for _ in range(repeat):  # interleaved, so that load bursts hit every run alike
-        for label, friction, dur in plans:
+        for label, friction, dur, engine in plans:
             ctrl = controller(robot, jf, Ts, Mbar)
             t0 = clock()
-            res = vfc.simulate(robot, ctrl, q0, duration=dur, sample_time=Ts, friction=friction, **opts)
+            res = vfc.simulate(
+                robot, ctrl, q0, duration=dur, sample_time=Ts, friction=friction, engine=engine, **opts
+            )
             times[label].append((clock() - t0) / len(res))
             results[label] = res
     rows = []
     per_none = min(times["none"])
-    for label, _, dur in plans:
+    for label, _, dur, _ in plans:
         res = results[label]
         assert not res.diverged, (name, label, res.diverged_reason)
         n = len(res)
@@ -127,6 +135,7 @@ def run_arm(name: str, Ts: float, duration: float, smooth_duration: float, repea
                 case=name,
                 Ts=Ts,
                 friction=label,
+                engine=res.info["engine"],
                 sim=dur,
                 rtf=Ts / per,
                 us=per * 1e6,
@@ -176,10 +185,12 @@ def run_paper(duration: float, repeat: int) -> list[dict]:
     return rows
 
 
-ARM_HEAD = "case      T_s friction sim s    RTF  us/smp RK4/smp events/s x none bare us ratio max dist mm"
+ARM_HEAD = (
+    "case      T_s  friction    engine sim s    RTF  us/smp RK4/smp events/s x none bare us ratio max dist mm"
+)
 ARM_ROW = (
-    "{case:6s} {Ts:6.3f} {friction:>8s} {sim:5.1f} {rtf:6.1f} {us:7.1f} {rk4:7.2f} {events:8.1f} "
-    "{x_none:6.2f} {bare:7.1f} {ratio:5.2f} {dist_mm:11.2f}"
+    "{case:6s} {Ts:6.3f} {friction:>9s} {engine:>9s} {sim:5.1f} {rtf:6.1f} {us:7.1f} {rk4:7.2f} "
+    "{events:8.1f} {x_none:6.2f} {bare:7.1f} {ratio:5.2f} {dist_mm:11.2f}"
 )
 PAPER_HEAD = "friction    engine    RTF  us/smp RK4/smp events/s x smooth  rms e_r"
 PAPER_ROW = (

@@ -6,6 +6,7 @@ One package, one concept per module:
 - :mod:`~vfc_pin.simulate.sensors`: encoders, noise and the velocity estimate;
 - :mod:`~vfc_pin.simulate.loop`: the reference loop, which calls the controller's own ``step``;
 - :mod:`~vfc_pin.simulate.fast2`: the same loop on floats for the built-in two-joint case;
+- :mod:`~vfc_pin.simulate.fastn`: the reference loop with the built-ins' arithmetic compiled, for n joints;
 - :mod:`~vfc_pin.simulate.mujoco`: the plant integrated by MuJoCo (``engine="mujoco"``, optional extra);
 - :mod:`~vfc_pin.simulate.recorder`: the trace as a :class:`~vfc_pin.SimulationResult`.
 """
@@ -25,7 +26,7 @@ from ..control.saturation import check_limits
 from ..exceptions import InputError, SimulationDiverged, VfcWarning
 from ..result import SimulationResult
 from ..robot import COULOMB_WIDTH, Robot
-from . import budget, fast2
+from . import budget, fast2, fastn
 from .loop import actuator_lag as actuator_lag_fn
 from .loop import run_reference
 from .plant import FRICTION_MODELS, Plant, friction_model
@@ -33,7 +34,7 @@ from .recorder import assemble, progress_bar
 from .sensors import Sensors
 
 #: the engines ``simulate(engine=...)`` accepts
-ENGINES = ("auto", "reference", "fast2", "mujoco")
+ENGINES = ("auto", "reference", "fast2", "fastn", "mujoco")
 #: the ``engine_options`` of ``engine="mujoco"`` (keywords of :class:`~vfc_pin.simulate.mujoco.MujocoPlant`)
 MUJOCO_OPTIONS = ("integrator", "timestep", "joint_limits", "contacts")
 
@@ -166,8 +167,14 @@ def simulate(
             floats for the built-in controllers on two-joint arms
             (:mod:`vfc_pin.simulate.fast2`, about twice as fast, equal to the
             reference to rounding: ≈1e-12 rad without encoders; with encoders a
-            count can flip, see above); ``"auto"`` (default), ``"fast2"``
-            where it can run, else ``"reference"``; ``"mujoco"``, the reference
+            count can flip, see above); ``"fastn"``, the reference loop with
+            the arithmetic of ``RobustVFC``/``PIVFC`` on a ``TaskToJointField``
+            and of the plant compiled by numba, for any number of joints
+            (:mod:`vfc_pin.simulate.fastn`, three to four times as fast on a
+            6- or 7-joint arm; the plant gives the reference's bits, the
+            mapping agrees to rounding); ``"auto"`` (default), ``"fast2"``
+            where it can run, else ``"fastn"`` where it can, else
+            ``"reference"``; ``"mujoco"``, the reference
             loop on a plant integrated by MuJoCo (:mod:`vfc_pin.simulate.mujoco`,
             ``pip install "vfc_pin[mujoco]"``): the same sensors, torque limits
             and result; ``friction=True`` is MuJoCo's ``damping`` and
@@ -267,10 +274,7 @@ def simulate(
         model = Plant(plant, fmodel, width)
         model.plan(Ts, substeps)
         _warn_plant(plant, model, friction, fmodel, substeps)
-        why = fast2.unsupported(plant, controller, sensors, disturbance=disturbance, actuator_lag=lag_time)
-        if engine == "fast2" and why is not None:
-            raise InputError(f"engine 'fast2' cannot run this loop: {why}; use engine='reference'", "engine")
-        chosen = "fast2" if engine in ("auto", "fast2") and why is None else "reference"
+        chosen = _choose(engine, plant, controller, sensors, model, disturbance, lag_time)
         advance = model.advancer() if chosen == "reference" else None
 
     q_meas = sensors.measure_q(q)
@@ -285,6 +289,11 @@ def simulate(
             assert model is not None
             tr = fast2.run_fast2(
                 controller, plant, model, sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
+            )
+        elif chosen == "fastn":
+            assert model is not None
+            tr = fastn.run_fastn(
+                controller, model, sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
             )
         else:
             assert advance is not None
@@ -335,6 +344,32 @@ def simulate(
         if raise_on_divergence:
             raise SimulationDiverged(float(tr.t_div), tr.reason)
     return result
+
+
+def _choose(
+    engine: str,
+    plant: Robot,
+    controller: Controller,
+    sensors: Sensors,
+    model: Plant,
+    disturbance: Any,
+    lag_time: float | None,
+) -> str:
+    """The engine that runs the loop: the one asked for (an error saying why it cannot), or auto's pick."""
+    if engine == "reference":
+        return engine
+    if engine in ("auto", "fast2"):
+        why = fast2.unsupported(plant, controller, sensors, disturbance=disturbance, actuator_lag=lag_time)
+        if why is None:
+            return "fast2"
+        if engine == "fast2":
+            raise InputError(f"engine 'fast2' cannot run this loop: {why}; use engine='reference'", "engine")
+    why = fastn.unsupported(plant, controller, sensors, model, disturbance=disturbance, actuator_lag=lag_time)
+    if why is None:
+        return "fastn"
+    if engine == "fastn":
+        raise InputError(f"engine 'fastn' cannot run this loop: {why}; use engine='reference'", "engine")
+    return "reference"
 
 
 def _mujoco_plant(

@@ -66,6 +66,16 @@ def too_fast(vmax: float, divergence_speed: float) -> str:
     return f"joint speed {vmax:.3g} rad/s exceeds divergence_speed = {divergence_speed:g} rad/s"
 
 
+def blown_up(q: FloatArray, v: FloatArray, divergence_speed: float) -> str | None:
+    """Why the plant's state (q [rad], v [rad/s]) is a blow-up (non-finite, or a joint too fast), or None."""
+    if not (np.isfinite(q).all() and np.isfinite(v).all()):
+        return "the plant state became non-finite"
+    vmax = float(np.max(np.abs(v)))
+    if vmax > divergence_speed:
+        return too_fast(vmax, divergence_speed)
+    return None
+
+
 def saturation(limits: FloatArray | None) -> Callable[[FloatArray], FloatArray]:
     """The plant's actuator limits as a function τ ↦ sat(τ) (identity without limits)."""
     return lambda tau: saturate(tau, limits)
@@ -197,12 +207,9 @@ def run_reference(
         if ns > max_substeps:
             max_substeps = ns
         if not (v.dot(v) <= speed2 and isfinite(q.dot(q))):  # |v|² <= speed² implies all finite
-            if not (np.isfinite(q).all() and np.isfinite(v).all()):
-                tr.stop((k + 1) * Ts, "the plant state became non-finite")
-                break
-            vmax = float(np.max(np.abs(v)))
-            if vmax > divergence_speed:
-                tr.stop((k + 1) * Ts, too_fast(vmax, divergence_speed))
+            why = blown_up(q, v, divergence_speed)
+            if why is not None:
+                tr.stop((k + 1) * Ts, why)
                 break
         sensors.q_prev = q_meas
         q_meas, v_meas = measure(q, v)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -26,6 +27,8 @@ if TYPE_CHECKING:
     from .plant import Plant
 
 Advance = Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, int]]
+#: a stuck set's mode: (free joints as 1.0, holding limits, all stuck, ETDRK4 needed)
+Mode = tuple[FloatArray, FloatArray, bool, bool]
 
 #: RK4 steps are chosen so that h · (friction stiffness) stays below this
 _STIFF_STEP = 0.5
@@ -121,6 +124,90 @@ def box_qp(A: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
     return f  # not reached for positive definite A (kept finite for safety)
 
 
+def locate_stop(
+    step_to: Callable[[float], tuple[FloatArray, FloatArray]],
+    v: FloatArray,
+    fc: FloatArray,
+    hi: float,
+    v_hi: FloatArray,
+    q_hi: FloatArray,
+) -> tuple[float, FloatArray, FloatArray, int]:
+    """The first instant t in (0, hi] where a sliding joint stops, by regula falsi (Illinois).
+
+    ``step_to(t)`` is the state (q, v) after a step of length t from the
+    step's start, where the speed is ``v`` and F_c s = ``fc``; (q_hi, v_hi)
+    is the state at ``hi``, where some sliding joint's speed has changed
+    sign. Each joint's stop is found to a speed of 1e-13 × its speed at the
+    start; if another joint stopped earlier, the search moves to it.
+
+    Returns t, the state there (that joint's speed set to 0) and the steps taken.
+    """
+    count_steps = 0
+    while True:
+        g_end = v_hi * fc  # < 0: crossed zero (in units of power)
+        i = int(np.argmin(g_end / np.where(fc != 0.0, np.abs(v * fc) + 1e-300, 1.0)))
+        s = math.copysign(1.0, fc[i])
+        lo, glo, ghi = 0.0, s * v[i], s * v_hi[i]
+        tol = _LOCATE_TOL * glo
+        t, qt, vt, side = hi, q_hi, v_hi, 0
+        for _ in range(_LOCATE_ITERATIONS):
+            t = lo + (hi - lo) * (glo / (glo - ghi))
+            qt, vt = step_to(t)
+            count_steps += 1
+            g = s * vt[i]
+            if abs(g) <= tol:
+                break
+            if g > 0.0:
+                lo, glo = t, g
+                if side == 1:
+                    ghi *= 0.5
+                side = 1
+            else:
+                hi, ghi = t, g
+                if side == -1:
+                    glo *= 0.5
+                side = -1
+        vt = vt.copy()
+        vt[i] = 0.0
+        earlier = vt * fc < 0.0  # another joint stopped before t: find that one
+        if not earlier.any():
+            return t, qt, vt, count_steps
+        hi, v_hi, q_hi = t, vt, qt
+
+
+def locker(plant: Plant, lk: pin.Model, h_step: float) -> Callable[[NDArray[np.bool_]], Mode]:
+    """``hold(stuck)``: lock the ``stuck`` joints in the locked copy ``lk`` (its armature), cached by mode.
+
+    ``hold`` returns (the free joints as 1.0, F_c on the stuck ones and inf
+    elsewhere, whether all are stuck, whether the free joints' viscous rates
+    need ETDRK4 at the regular step ``h_step``), and sets ``lk.armature`` only
+    when the stuck set changes.
+    """
+    Fc, etd, arm0, lock_arm = plant.Fc, plant.exponential, plant.armature, plant.lock_armature
+    rates = plant.Fv * plant.minv_diag  # each joint's viscous rate bound [1/s]
+    modes: dict[bytes, tuple[FloatArray, FloatArray, bool, bool, FloatArray]] = {}
+    held = [np.zeros(plant.nv, dtype=bool).tobytes()]  # the stuck joints the locked copy holds now
+
+    def hold(stuck: NDArray[np.bool_]) -> Mode:
+        key = stuck.tobytes()
+        mode = modes.get(key)
+        if mode is None:  # plain RK4 suffices if the free joints' viscous rates allow it
+            free = (~stuck).astype(float)
+            mode = modes[key] = (
+                free,
+                np.where(stuck, Fc, np.inf),
+                bool(stuck.all()),
+                etd and h_step * float(rates @ free) > _STIFF_STEP,
+                arm0 + np.where(stuck, lock_arm, 0.0),
+            )
+        if held[0] != key:
+            lk.armature = mode[4]
+            held[0] = key
+        return mode[0], mode[1], mode[2], mode[3]
+
+    return hold
+
+
 def coulomb_advancer(plant: Plant) -> Advance:
     """The plant's advancer with stick and slip, event by event (see :class:`~vfc_pin.simulate.plant.Plant`).
 
@@ -138,10 +225,8 @@ def coulomb_advancer(plant: Plant) -> Advance:
     cmask = Fc > 0.0
     cap = 16 + 4 * nv
     lk, lkd = plant.locked_copy() if coulomb else (model, data)
-    arm0, lock_arm, exact = plant.armature, plant.lock_armature, plant.exact_lock
-    rates = Fv * plant.minv_diag  # each joint's viscous rate bound [1/s]
-    modes: dict[bytes, tuple[FloatArray, FloatArray, bool, bool, FloatArray]] = {}
-    held = [np.zeros(nv, dtype=bool).tobytes()]  # the stuck joints the locked copy holds now
+    exact = plant.exact_lock
+    hold = locker(plant, lk, h_step)
 
     def stage_fn(te: FloatArray, free: FloatArray | None) -> Callable[[FloatArray, FloatArray], FloatArray]:
         """q̈(q, v) in one mode: te = τ − F_c s, the stuck joints (free = 0) locked."""
@@ -156,27 +241,6 @@ def coulomb_advancer(plant: Plant) -> Advance:
         if viscous:
             return lambda q, v: aba(lk, lkd, q, v, te - Fv * v) * free
         return lambda q, v: aba(lk, lkd, q, v, te) * free
-
-    def hold(stuck: NDArray[np.bool_]) -> tuple[FloatArray, FloatArray, bool, bool]:
-        """Lock the ``stuck`` joints (the locked copy's armature).
-
-        Returns (free joints as 1.0, F_c on the stuck ones and inf elsewhere, all stuck, ETDRK4 needed).
-        """
-        key = stuck.tobytes()
-        mode = modes.get(key)
-        if mode is None:  # plain RK4 suffices if the free joints' viscous rates allow it
-            free = (~stuck).astype(float)
-            mode = modes[key] = (
-                free,
-                np.where(stuck, Fc, np.inf),
-                bool(stuck.all()),
-                etd and h_step * float(rates @ free) > _STIFF_STEP,
-                arm0 + np.where(stuck, lock_arm, 0.0),
-            )
-        if held[0] != key:
-            lk.armature = mode[4]
-            held[0] = key
-        return mode[0], mode[1], mode[2], mode[3]
 
     def decide(
         q: FloatArray, v: FloatArray, tau: FloatArray
@@ -246,53 +310,6 @@ def coulomb_advancer(plant: Plant) -> Advance:
         s = na + nb
         return plus(q, Q * v + (qw1 * n1 + qw2 * s + qw4 * nc)), e * v + (vw1 * n1 + vw2 * s + vw4 * nc)
 
-    def locate(
-        acc: Callable[[FloatArray, FloatArray], FloatArray],
-        q: FloatArray,
-        v: FloatArray,
-        a1: FloatArray,
-        fc: FloatArray,
-        exp: bool,
-        hi: float,
-        v_hi: FloatArray,
-        q_hi: FloatArray,
-    ) -> tuple[float, FloatArray, FloatArray, int]:
-        """The first instant t in (0, hi] where a sliding joint stops.
-
-        Returns t, the state there (that joint's speed set to 0) and the RK4 steps taken.
-        """
-        count_steps = 0
-        while True:
-            g_end = v_hi * fc  # < 0: crossed zero (in units of power)
-            i = int(np.argmin(g_end / np.where(fc != 0.0, np.abs(v * fc) + 1e-300, 1.0)))
-            s = math.copysign(1.0, fc[i])
-            lo, glo, ghi = 0.0, s * v[i], s * v_hi[i]
-            tol = _LOCATE_TOL * glo
-            t, qt, vt, side = hi, q_hi, v_hi, 0
-            for _ in range(_LOCATE_ITERATIONS):
-                t = lo + (hi - lo) * (glo / (glo - ghi))
-                qt, vt = rk4(acc, q, v, a1, t, exp)
-                count_steps += 1
-                g = s * vt[i]
-                if abs(g) <= tol:
-                    break
-                if g > 0.0:
-                    lo, glo = t, g
-                    if side == 1:
-                        ghi *= 0.5
-                    side = 1
-                else:
-                    hi, ghi = t, g
-                    if side == -1:
-                        glo *= 0.5
-                    side = -1
-            vt = vt.copy()
-            vt[i] = 0.0
-            earlier = vt * fc < 0.0  # another joint stopped before t: find that one
-            if not earlier.any():
-                return t, qt, vt, count_steps
-            hi, v_hi, q_hi = t, vt, qt
-
     def advance(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
         if not coulomb:
             acc = stage_fn(tau, None)
@@ -318,7 +335,7 @@ def coulomb_advancer(plant: Plant) -> Advance:
                     v1 = np.where(stop, 0.0, v1)
                     q, v = q1, v1
                     break
-                t, q, v, k = locate(acc, q, v, a1, fc, exp, left, v1, q1)
+                t, q, v, k = locate_stop(partial(rk4, acc, q, v, a1, exp=exp), v, fc, left, v1, q1)
                 steps += k
                 left -= t
                 if left <= 0.0:

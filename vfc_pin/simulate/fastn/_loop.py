@@ -1,0 +1,79 @@
+"""The fastn engine's loop: :func:`~vfc_pin.simulate.loop.run_reference` for the fused controller."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..._checks import FloatArray
+from ..loop import Advance, Trace, blown_up
+from ..sensors import Sensors
+from . import _kernels as kn
+from ._controller import FusedObserver
+
+
+def run_fastn(
+    ctrl: FusedObserver,
+    advance: Advance,
+    sensors: Sensors,
+    q: FloatArray,
+    v: FloatArray,
+    q_meas: FloatArray,
+    v_meas: FloatArray,
+    N: int,
+    Ts: float,
+    divergence_speed: float,
+    bar: Any,
+) -> Trace:
+    """The samples k = 0 … N − 1, as the reference loop runs them (same records and divergence rules).
+
+    The controller's whole sample is one row block of its buffer, recorded
+    with one copy; the torque it saturated at the plant's limits is the one
+    applied. An exception from the user's code (a task field, the null-space
+    field) propagates, as in the reference loop.
+    """
+    nq, nv = q.shape[0], v.shape[0]
+    C = ctrl.C
+    Q, V, QM, VM = np.empty((N, nq)), np.empty((N, nv)), np.empty((N, nq)), np.empty((N, nv))
+    R = np.empty((N,) + C.shape)
+    tr = Trace(Q, V, QM, VM, Q, Q)  # TC, TA set below from R
+    measure, step, applied = sensors.measure, ctrl.step, C[kn.C_APPLIED]
+    isfinite, speed2 = math.isfinite, divergence_speed**2
+    rk4_steps = max_substeps = 0
+    n = 0
+    for k in range(N):
+        Q[k], V[k], QM[k], VM[k] = q, v, q_meas, v_meas
+        code = step(q_meas, v_meas)
+        R[k] = C
+        n = k + 1
+        if code & 2:
+            tr.stop(k * Ts, "the controller returned a non-finite torque")
+            break
+        if k == N - 1:
+            break
+        try:
+            q, v, ns = advance(q, v, applied)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio failing on the plant
+            tr.stop((k + 1) * Ts, f"the plant's integration failed: {type(exc).__name__}: {exc}")
+            break
+        rk4_steps += ns
+        if ns > max_substeps:
+            max_substeps = ns
+        if not (v.dot(v) <= speed2 and isfinite(q.dot(q))):  # |v|² <= speed² implies all finite
+            why = blown_up(q, v, divergence_speed)
+            if why is not None:
+                tr.stop((k + 1) * Ts, why)
+                break
+        sensors.q_prev = q_meas
+        q_meas, v_meas = measure(q, v)
+        if bar is not None and k % 200 == 0:
+            bar.update(min(200, N - bar.n))
+    tr.n = n
+    tr.Q, tr.V, tr.Qm, tr.Vm = Q[:n], V[:n], QM[:n], VM[:n]
+    tr.TC, tr.TA = R[:n, kn.C_TAUC], R[:n, kn.C_APPLIED]
+    tr.TH = R[:n, kn.C_THETA] if sensors.exact else None  # ϑ at the true q only if the controller saw it
+    tr.internals = {name: R[:n, row] for name, row in zip(ctrl.names, ctrl.rows, strict=True)}
+    tr.rk4_steps, tr.max_substeps = rk4_steps, max_substeps
+    return tr
