@@ -1,6 +1,7 @@
 """Where one closed-loop sample's instructions go, counted by valgrind's callgrind (noise does not move them).
 
-Run: ``python benchmarks/sample_instructions.py`` (``--case ur10|panda``, ``--no-friction``); needs
+Run: ``python benchmarks/sample_instructions.py`` (``--case ur10|panda``, ``--no-friction``,
+``--engine auto|reference|fastn``); needs
 valgrind (Debian: ``apt-get install valgrind``) and takes about two minutes.
 
 The case of ``bench_friction.py`` (RobustVFC on a 3-D circle at 1 kHz, the stick-slip plant) runs twice
@@ -12,6 +13,7 @@ instructions run (inclusive counts of callgrind's functions):
   numpy dot           ndarray.dot / matmul
   pinocchio           Pinocchio's algorithms themselves (ABA, RNEA, the kinematics pass, ...)
   boost.python        the crossing into Pinocchio (argument conversion), its calls less the algorithms
+  numba kernels       the fastn engine's compiled kernels, their dispatch included
   interpreter, rest   everything else: CPython running the loop's, controller's and plant's Python
 """
 
@@ -27,7 +29,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def child(case: str, duration: float, friction: bool) -> None:
+def child(case: str, duration: float, friction: bool, engine: str) -> None:
     """Inside valgrind: warm up, then collect one simulate call."""
     sys.path.insert(0, HERE)
     import bench_friction as bf
@@ -36,7 +38,13 @@ def child(case: str, duration: float, friction: bool) -> None:
 
     robot, jf, q0 = bf.arm_case(case)
     Mbar = vfc.tuning.suggest_mbar(robot).diagonal
-    opts = dict(sample_time=0.001, friction=friction, torque_limits=True, velocity="backward_difference")
+    opts = dict(
+        sample_time=0.001,
+        friction=friction,
+        torque_limits=True,
+        velocity="backward_difference",
+        engine=engine,
+    )
 
     def run(d: float) -> None:
         vfc.simulate(robot, ctrl, q0, duration=d, progress=False, **opts)
@@ -73,18 +81,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=("ur10", "panda"), default="ur10")
     ap.add_argument("--no-friction", action="store_true")
+    ap.add_argument("--engine", choices=("auto", "reference", "fastn"), default="auto")
     ap.add_argument("--child", type=float, help=argparse.SUPPRESS)  # inside valgrind: the duration
     args = ap.parse_args()
     friction = not args.no_friction
     if args.child is not None:
-        child(args.case, args.child, friction)
+        child(args.case, args.child, friction, args.engine)
         return
     n, runs = 300, {}
     with tempfile.TemporaryDirectory() as tmp:
         for label, dur in (("short", "0.01"), ("long", "0.31")):
             out = os.path.join(tmp, label)
             cmd = ["valgrind", "--tool=callgrind", "--instr-atstart=no", f"--callgrind-out-file={out}"]
-            cmd += [sys.executable, __file__, "--case", args.case, "--child", dur]
+            cmd += [sys.executable, __file__, "--case", args.case, "--engine", args.engine, "--child", dur]
             if not friction:
                 cmd.append("--no-friction")
             subprocess.run(cmd, capture_output=True, check=True)
@@ -103,10 +112,14 @@ def main() -> None:
         )
         / n,
         "boost.python (all calls)": total(diff, "boost::python::objects::function::call") / n,
+        "numba kernels": total(diff, "Dispatcher_call") / n,
     }
     parts["boost.python crossing"] = parts.pop("boost.python (all calls)") - parts["pinocchio"]
     parts["interpreter, rest"] = every - sum(parts.values())
-    print(f"# {args.case}, friction={friction}, 1 kHz: {every:,.0f} instructions per sample")
+    print(
+        f"# {args.case}, friction={friction}, engine={args.engine}, 1 kHz: "
+        f"{every:,.0f} instructions per sample"
+    )
     for name, v in parts.items():
         print(f"{name:26s} {v:10,.0f}  {100 * v / every:5.1f} %")
 

@@ -11,6 +11,8 @@ from vfc_pin.control import PIVFC, RobustVFC
 from vfc_pin.exceptions import InputError
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 from vfc_pin.simulate import fastn
+from vfc_pin.simulate.fastn import _kernels as kn
+from vfc_pin.simulate.fastn._controller import FusedObserver
 from vfc_pin.simulate.fastn._plant import fused_advancer
 from vfc_pin.simulate.plant import Plant
 from vfc_pin.simulate.sensors import Sensors
@@ -82,6 +84,55 @@ def test_fused_plant_gives_the_reference_bits(case, substeps, ur5) -> None:
         assert ref.events > 5 and stuck > 5 and broke > 5, (ref.events, stuck, broke)
 
 
+# ------------------------------------------------------------------------- the controller kernel
+def _fields(name, ur5f, panda, arm3):
+    if name == "ur5":
+        return ur5f, _ur5_field(ur5f), UR5_Q0
+    if name == "panda":
+        nullspace = JointPointAttractor(Q_REST, 1.0, robot=panda)
+        field = circle_3d(center=(0.45, 0.0, 0.45), radius=0.12, normal=(0.3, -0.2, 1.0))
+        return panda, task_to_joint(field, panda, nullspace=nullspace), Q_REST
+    q0 = np.array([0.3, -1.2, 1.5])
+    return (
+        arm3,
+        task_to_joint(circle_3d(center=arm3.task_position(q0) + [0.0, 0.05, 0.0], radius=0.05), arm3),
+        q0,
+    )
+
+
+@pytest.mark.filterwarnings("ignore::vfc_pin.tuning.GainWarning")  # ξ is the UR5's: random states anyway
+@pytest.mark.parametrize("arm_name", ["ur5", "panda", "square"])
+@pytest.mark.parametrize("name", ["robust", "robust_full", "pi", "pi_windup"])
+def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, arm_name, name, rng) -> None:
+    """Sample by sample at random states: τ_c, τ, ϑ and every internal to 1e-12 relative."""
+    robot, jf, q0 = _fields(arm_name, ur5f, panda, arm3)
+    make = _controllers(robot, jf)[name]
+    ref, mine = make(), make()
+    v0 = 0.1 * rng.standard_normal(robot.nv)
+    ref.reset(q0, v0)
+    mine.reset(q0, v0)
+    fused = FusedObserver(mine, None)
+    for _ in range(30):
+        q = q0 + 0.3 * rng.standard_normal(robot.nv)
+        v = rng.standard_normal(robot.nv)
+        tau = ref.step(q, v)
+        fused.step(q, v)
+        C = fused.C
+        got = {
+            "tau": C[kn.C_TAU],
+            "tau_command": C[kn.C_TAUC],
+            "desired_velocity": C[kn.C_THETA],
+            **{key: C[row] for key, row in zip(fused.names, fused.rows, strict=True)},
+        }
+        want = {"tau": tau, "tau_command": ref.tau_command, "desired_velocity": ref.desired_velocity}
+        want.update(ref.internals())
+        assert got.keys() == want.keys()
+        for key, val in want.items():
+            np.testing.assert_allclose(
+                got[key], val, rtol=1e-12, atol=1e-12 * (1 + np.abs(val).max()), err_msg=key
+            )
+
+
 # --------------------------------------------------------------------------------- whole runs
 def _ur5_field(ur5):
     y0 = ur5.task_position(UR5_Q0)
@@ -91,7 +142,8 @@ def _ur5_field(ur5):
 def _controllers(robot, jf):
     n = robot.nv
     lim = robot.torque_limits
-    low = np.array([40.0, 30.0, 18.0, 5.0, 5.0, 5.0])  # the UR5's shoulder needs ≈ 27 N m: saturates at times
+    # the UR5's shoulder needs ≈ 27 N m: saturates at times
+    low = np.array([40.0, 30.0, 18.0, 5.0, 5.0, 5.0]) if n == 6 else 0.3 * lim
     Mbar = vfc.tuning.suggest_mbar(robot).diagonal  # (n, n), diagonal
     d = np.diagonal(Mbar)
     M_full = Mbar + 0.05 * np.min(d) * (np.ones((n, n)) - np.eye(n))  # still positive definite
