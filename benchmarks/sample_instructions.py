@@ -5,7 +5,8 @@ Run: ``python benchmarks/sample_instructions.py`` (``--case ur10|panda``, ``--no
 valgrind (Debian: ``apt-get install valgrind``) and takes about two minutes.
 
 The case of ``bench_friction.py`` (RobustVFC on a 3-D circle at 1 kHz, the stick-slip plant) runs twice
-under callgrind with collection switched on around ``simulate`` only, for 0.01 s and 0.31 s; the
+under callgrind with collection switched on around ``simulate`` only, for 0.01 s and 0.31 s, each after
+an uncollected warm-up run of 0.31 s (so that numba's kernels are compiled before); the
 difference over the 300 extra samples is the per-sample count, setup excluded. It is split by what the
 instructions run (inclusive counts of callgrind's functions):
 
@@ -50,7 +51,7 @@ def child(case: str, duration: float, friction: bool, engine: str) -> None:
         vfc.simulate(robot, ctrl, q0, duration=d, progress=False, **opts)
 
     ctrl = bf.controller(robot, jf, 0.001, Mbar)
-    run(0.01)
+    run(0.31)  # warm-up over the longest run: every kernel compiled (or loaded from numba's cache) before
     ctrl = bf.controller(robot, jf, 0.001, Mbar)
     toggle = ["callgrind_control", "-i"]
     subprocess.run([*toggle, "on", str(os.getpid())], capture_output=True, check=False)

@@ -38,7 +38,10 @@ def test_the_record_estimate_covers_the_measured_memory(arm):
 
     from vfc_pin.paper.setup import robust_controller
 
-    for engine in ("fast2", "reference"):  # the two-joint engine keeps rows of Python floats: the larger
+    # the two-joint engine keeps rows of Python floats: the larger; fastn records a whole buffer per sample
+    for engine in ("fast2", "fastn", "reference"):
+        # warm up: numba's import and compilation (fastn) and the controller's construction are not the record
+        vfc.simulate(arm, robust_controller(arm), Q0, duration=0.01, engine=engine)
         tracemalloc.start()
         r = vfc.simulate(arm, robust_controller(arm), Q0, duration=0.5, engine=engine)
         peak = tracemalloc.get_traced_memory()[1]

@@ -55,6 +55,7 @@ PLANTS = {
     "ur5_coulomb_only": (lambda ur5: ur5.with_friction(viscous=0.0, coulomb=UR_COULOMB), UR5_Q0, 0.002),
     "ur5_viscous_only": (lambda ur5: ur5.with_friction(viscous=UR_VISCOUS, coulomb=0.0), UR5_Q0, 0.002),
     "paper": (lambda ur5: vfc.paper_arm(), np.deg2rad(paper.Q0_DEG), 0.0025),
+    "ur5_none": (lambda ur5: ur5, UR5_Q0, 0.002),  # friction=False: plain RK4
 }
 
 
@@ -64,7 +65,8 @@ def test_fused_plant_gives_the_reference_bits(case, substeps, ur5) -> None:
     """Sample by sample from the reference's own states: the same q, v, steps and events, bit for bit."""
     make, q0, Ts = PLANTS[case]
     robot = make(ur5)
-    ref, fus = Plant(robot, True, 0.02), Plant(robot, True, 0.02)
+    friction = case != "ur5_none"
+    ref, fus = Plant(robot, friction, 0.02), Plant(robot, friction, 0.02)
     ref.plan(Ts, substeps)
     fus.plan(Ts, substeps)
     advance_ref, advance_fus = ref.advancer(), fused_advancer(fus)
@@ -80,7 +82,7 @@ def test_fused_plant_gives_the_reference_bits(case, substeps, ur5) -> None:
         broke += int(np.count_nonzero((v == 0.0) & (v1 != 0.0)))
         q, v = q1, v1
     assert ref.events == fus.events
-    if robot.coulomb_friction.any():  # the run went through every branch of the scheme
+    if friction and robot.coulomb_friction.any():  # the run went through every branch of the scheme
         assert ref.events > 5 and stuck > 5 and broke > 5, (ref.events, stuck, broke)
 
 
@@ -373,3 +375,17 @@ def test_a_non_finite_torque_stops_both_engines_alike(ur5f) -> None:
         res = vfc.simulate(ur5f, make(), UR5_Q0, duration=0.1, engine=engine, progress=False)
         assert res.diverged and res.diverged_reason == "the controller returned a non-finite torque"
         assert len(res) == 1
+
+
+def test_without_numba_auto_runs_the_reference_loop_and_fastn_says_why(ur5f, monkeypatch) -> None:
+    import importlib.util
+
+    find = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "numba" else find(name, *a)
+    )
+    jf = _ur5_field(ur5f)
+    ctrl = _controllers(ur5f, jf)["robust"]
+    assert vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, friction=True).info["engine"] == "reference"
+    with pytest.raises(InputError, match=r"engine 'fastn' cannot run this loop: numba is not installed"):
+        vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, engine="fastn")

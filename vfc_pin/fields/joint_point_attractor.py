@@ -39,6 +39,12 @@ class JointPointAttractor(JointField):
             self.nq = self.nv = self.q_d.shape[0]
         self.robot = robot
         self.K = gain_matrix(gain, self.nv, "gain")
+        # a diagonal K_ϑ (the usual case) as an elementwise product: the same bits as K @ x, half the cost
+        self._k = (
+            np.array(np.diagonal(self.K))
+            if not np.count_nonzero(self.K - np.diag(np.diagonal(self.K)))
+            else None
+        )
         self._manifold = robot is not None and robot.nq != robot.nv
 
     def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -48,6 +54,9 @@ class JointPointAttractor(JointField):
             model = self.robot.model
             Jq = pin.dDifference(model, q, self.q_d, pin.ArgumentPosition.ARG0)
             return self.K @ pin.difference(model, q, self.q_d), self.K @ (Jq @ v)
+        k = self._k
+        if k is not None:
+            return k * (self.q_d - q), -(k * v)
         return self.K @ (self.q_d - q), -(self.K @ v)
 
     def __repr__(self) -> str:
