@@ -24,13 +24,15 @@ idle machine they agree since the simulator is single-threaded; ``--wall`` uses 
              recorder's computeFrameJacobian at the true state.
   ratio      per sample / bare: how much the simulator costs over its Pinocchio floor.
   controller the controller alone per sample (replayed on the run's measured
-             states): the fast2 engine's kernel when that engine ran, else the
-             controller's own ``step``; to show which part dominates.
+             states): the fast2 engine's kernel or the fastn engine's fused controller
+             when that engine ran, else the controller's own ``step``; to show which
+             part dominates.
   engine     which engine ran (``res.info["engine"]``): "fast2" (two joints, built-in
-             controller: the whole sample on Python floats) or "reference".
+             controller: the whole sample on Python floats), "fastn" (n joints, the
+             built-ins' arithmetic compiled) or "reference".
   ref RTF    the same run with ``engine="reference"`` (the reference loop, which calls
              the controller's own ``step``), timed in the same repeats: the speed-up of
-             fast2 is RTF / ref RTF.
+             the engine is RTF / ref RTF.
   sim        per sample − controller: what the simulator itself adds (plant
              integration, sensors, recording, ϑ(q) and distance at the true state).
 """
@@ -49,6 +51,7 @@ from _cases import Q_REST, panda_circle
 import vfc_pin as vfc
 from vfc_pin import paper
 from vfc_pin.simulate import fast2
+from vfc_pin.simulate.fastn._controller import FusedObserver
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: CPU time of this process: on a shared machine it is far steadier than wall time,
@@ -122,7 +125,8 @@ def controller_per_sample(ctrl, res: vfc.SimulationResult) -> float:
         for r in rows:
             step(*r)
     else:
-        step = ctrl.step
+        # fastn: its fused controller (field mapping and law in one kernel), as the engine calls it
+        step = FusedObserver(ctrl, None).step if res.info["engine"] == "fastn" else ctrl.step
         t0 = clock()
         for k in range(len(res)):
             step(qm[k], vm[k])
@@ -137,10 +141,9 @@ def run(name: str, case, repeat: int) -> dict:
         t0 = clock()
         res = vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, **opts)
         walls.append(clock() - t0)
-        if robot.nv == 2:
-            t0 = clock()
-            vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, engine="reference", **opts)
-            walls_array.append(clock() - t0)
+        t0 = clock()  # the reference loop of the same run
+        vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, engine="reference", **opts)
+        walls_array.append(clock() - t0)
     assert res is not None and not res.diverged, res
     n = len(res)
     wall = min(walls)

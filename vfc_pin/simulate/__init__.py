@@ -170,7 +170,7 @@ def simulate(
             count can flip, see above); ``"fastn"``, the reference loop with
             the arithmetic of ``RobustVFC``/``PIVFC`` on a ``TaskToJointField``
             and of the plant compiled by numba, for any number of joints
-            (:mod:`vfc_pin.simulate.fastn`, three to four times as fast on a
+            (:mod:`vfc_pin.simulate.fastn`, about 2.3 times as fast on a
             6- or 7-joint arm; the plant gives the reference's bits, the
             mapping agrees to rounding); ``"auto"`` (default), ``"fast2"``
             where it can run, else ``"fastn"`` where it can, else

@@ -1,9 +1,9 @@
 """The ``"fastn"`` engine: the reference loop for n-joint arms, with the arithmetic compiled by numba.
 
 On a 6- or 7-joint arm at 1 kHz, NumPy's per-call cost on (6,) and (7,)
-arrays and the interpreter took about 85 % of a sample, Pinocchio's own
-arithmetic only about 11 % (``benchmarks/sample_instructions.py``). This
-engine keeps every Pinocchio call, the sensors and the loop's records and
+arrays and the interpreter take more than 80 % of a reference-loop sample,
+Pinocchio's own arithmetic about 11 % (``benchmarks/sample_instructions.py``).
+This engine keeps every Pinocchio call, the sensors and the loop's records and
 divergence rules (:func:`~vfc_pin.simulate.loop.run_reference`), and replaces
 the NumPy arithmetic around those calls by compiled kernels
 (``_kernels.py``):
