@@ -7,12 +7,12 @@ import pytest
 
 import vfc_pin as vfc
 from vfc_pin import paper
-from vfc_pin.control import PIVFC, RobustVFC
+from vfc_pin.control import PIVFC, InverseDynamicsVFC, RobustVFC
 from vfc_pin.exceptions import InputError
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 from vfc_pin.simulate import fastn
 from vfc_pin.simulate.fastn import _kernels as kn
-from vfc_pin.simulate.fastn._controller import FusedObserver
+from vfc_pin.simulate.fastn._controller import fused as fused_controller
 from vfc_pin.simulate.fastn._plant import fused_advancer
 from vfc_pin.simulate.plant import Plant
 from vfc_pin.simulate.sensors import Sensors
@@ -104,7 +104,9 @@ def _fields(name, ur5f, panda, arm3):
 
 @pytest.mark.filterwarnings("ignore::vfc_pin.tuning.GainWarning")  # ξ is the UR5's: random states anyway
 @pytest.mark.parametrize("arm_name", ["ur5", "panda", "square"])
-@pytest.mark.parametrize("name", ["robust", "robust_full", "pi", "pi_windup"])
+@pytest.mark.parametrize(
+    "name", ["robust", "robust_full", "pi", "pi_windup", "exact", "exact_coulomb", "exact_smooth"]
+)
 def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, arm_name, name, rng) -> None:
     """Sample by sample at random states: τ_c, τ, ϑ and every internal to 1e-12 relative."""
     robot, jf, q0 = _fields(arm_name, ur5f, panda, arm3)
@@ -113,7 +115,7 @@ def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, ar
     v0 = 0.1 * rng.standard_normal(robot.nv)
     ref.reset(q0, v0)
     mine.reset(q0, v0)
-    fused = FusedObserver(mine, None)
+    fused = fused_controller(mine, None)
     for _ in range(30):
         q = q0 + 0.3 * rng.standard_normal(robot.nv)
         v = rng.standard_normal(robot.nv)
@@ -164,6 +166,13 @@ def _controllers(robot, jf):
             model_estimate=robot,
         ),
         "pi": lambda: PIVFC(jf, Mbar=Mbar, Kr=6.6, xi=0.1, sample_time=0.002, torque_limits=lim),
+        "exact": lambda: InverseDynamicsVFC(jf, robot, Kr=np.linspace(5.0, 7.0, n), sample_time=0.002),
+        "exact_coulomb": lambda: InverseDynamicsVFC(
+            jf, robot, Kr=6.6, sample_time=0.002, torque_limits=low, friction=True
+        ),
+        "exact_smooth": lambda: InverseDynamicsVFC(
+            jf, robot, Kr=6.6, sample_time=0.002, torque_limits=lim, friction="smooth", coulomb_width=0.05
+        ),
         "pi_windup": lambda: PIVFC(
             jf,
             Mbar=Mbar,
@@ -188,7 +197,9 @@ def _both(robot, make, q0, duration=1.0, **opts):
     return out
 
 
-@pytest.mark.parametrize("name", ["robust", "robust_full", "pi", "pi_windup"])
+@pytest.mark.parametrize(
+    "name", ["robust", "robust_full", "pi", "pi_windup", "exact_coulomb", "exact_smooth"]
+)
 @pytest.mark.parametrize(
     "opts",
     [
@@ -207,7 +218,8 @@ def test_fastn_equals_the_reference_loop_on_a_six_joint_arm(ur5f, name, opts) ->
     # The controller is left in the state the reference loop leaves it in.
     for key, val in cb.internals().items():
         np.testing.assert_allclose(ca.internals()[key], val, rtol=1e-8, atol=1e-10)
-    for key in ("tau", "tau_command", "desired_velocity", "e_r", "beta", "phi_bar"):
+    keys = ("tau", "tau_command", "desired_velocity", "e_r", "beta")
+    for key in keys + (() if name.startswith("exact") else ("phi_bar",)):
         np.testing.assert_allclose(getattr(ca, key), getattr(cb, key), rtol=1e-8, atol=1e-10, err_msg=key)
 
 
@@ -389,3 +401,21 @@ def test_without_numba_auto_runs_the_reference_loop_and_fastn_says_why(ur5f, mon
     assert vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, friction=True).info["engine"] == "reference"
     with pytest.raises(InputError, match=r"engine 'fastn' cannot run this loop: numba is not installed"):
         vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, engine="fastn")
+
+
+def test_the_papers_table_on_fastn_is_the_one_on_fast2() -> None:
+    """`vfc-pin paper --engine fastn`: the paper's runs, encoders included, give its table (6 s runs)."""
+    rows = []
+    for engine in ("fastn", "fast2"):
+        exp = paper.run_paper(
+            out=None, duration=6.0, figures=False, replay=False, engine=engine, transient=4.0
+        )
+        assert {r.result.info["engine"] for r in exp.runs} == {engine}
+        rows.append(exp.rows)
+    assert [r.keys() for r in rows[0]] == [r.keys() for r in rows[1]]
+    for ra, rb in zip(*rows, strict=True):
+        for key, va in ra.items():
+            if isinstance(va, float):  # an encoder count may flip (the engines agree to 1e-13 rad)
+                np.testing.assert_allclose(va, rb[key], rtol=1e-3, err_msg=key)
+            else:
+                assert va == rb[key], key

@@ -168,7 +168,8 @@ def simulate(
             (:mod:`vfc_pin.simulate.fast2`, about twice as fast, equal to the
             reference to rounding: ≈1e-12 rad without encoders; with encoders a
             count can flip, see above); ``"fastn"``, the reference loop with
-            the arithmetic of ``RobustVFC``/``PIVFC`` on a ``TaskToJointField``
+            the arithmetic of ``RobustVFC``/``PIVFC`` (constant M̄) and
+            ``InverseDynamicsVFC`` on a ``TaskToJointField``
             and of the plant compiled by numba, for any number of joints
             (:mod:`vfc_pin.simulate.fastn`, about 2.3 times as fast on a
             6- or 7-joint arm; the plant gives the reference's bits, the

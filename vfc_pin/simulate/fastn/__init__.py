@@ -8,12 +8,13 @@ divergence rules (:func:`~vfc_pin.simulate.loop.run_reference`), and replaces
 the NumPy arithmetic around those calls by compiled kernels
 (``_kernels.py``):
 
-- the controller (``_controller.FusedObserver``): ``RobustVFC`` or
-  ``PIVFC`` with a constant M̄, on a ``TaskToJointField`` — the mapping
-  ϑ = J⁺ν + Nϑ_N with its exact β, the law, saturation and anti-windup in one
-  kernel. The task field ν, Dν and the null-space field are called through
-  their public methods, so any of them, built-in or the user's, keeps its
-  own body;
+- the controller (``_controller.py``): ``RobustVFC`` or ``PIVFC`` with a
+  constant M̄, or ``InverseDynamicsVFC``, on a ``TaskToJointField`` — the
+  mapping ϑ = J⁺ν + Nϑ_N with its exact β, the law, saturation and
+  anti-windup in one kernel (the exact law in two, around its RNEA). The
+  task field ν, Dν and the null-space field are called through their
+  public methods, so any of them, built-in or the user's, keeps its own
+  body;
 - the plant (``_plant.fused_advancer``): the stick-slip scheme of
   :mod:`~vfc_pin.simulate.stick_slip` (or plain RK4/ETDRK4 without Coulomb
   friction), its stages fused between Pinocchio's ABA calls.
@@ -43,6 +44,7 @@ from typing import Any
 
 from ..._checks import FloatArray
 from ...control.base import Controller
+from ...control.inverse_dynamics import InverseDynamicsVFC
 from ...control.robust import PIVFC, RobustVFC
 from ...fields.task_to_joint import TaskToJointField
 from ...robot import Robot
@@ -71,20 +73,24 @@ def unsupported(
         return "the plant is not a vfc_pin.Robot (exact type) whose configuration is a vector space (nq = nv)"
     if model.smooth:
         return "friction='smooth' (the tanh model, kept for validation) runs on the reference loop only"
-    if type(controller) not in (RobustVFC, PIVFC):
+    if type(controller) not in (RobustVFC, PIVFC, InverseDynamicsVFC):
         return (
-            f"the controller is a {type(controller).__name__}; the engine copies only RobustVFC and PIVFC "
-            "themselves (a subclass runs the reference loop, with its own law)"
+            f"the controller is a {type(controller).__name__}; the engine copies only RobustVFC, PIVFC "
+            "and InverseDynamicsVFC themselves (a subclass runs the reference loop, with its own law)"
         )
-    assert isinstance(controller, (RobustVFC, PIVFC))
     f = controller.field
     if type(f) is not TaskToJointField or type(f.robot) is not Robot:
         return f"the field is a {type(f).__name__}, not a TaskToJointField on an exact vfc_pin.Robot"
-    if controller.Mbar_fn is not None:
-        return "M̄ is a callable M̄(q)"
-    me = controller.model_estimate
-    if me is not None and type(me) is not Robot:
-        return "the model estimate is not an exact vfc_pin.Robot"
+    if isinstance(controller, InverseDynamicsVFC):
+        if type(controller.robot) is not Robot:
+            return "the inverse-dynamics model is not an exact vfc_pin.Robot"
+    else:
+        assert isinstance(controller, (RobustVFC, PIVFC))
+        if controller.Mbar_fn is not None:
+            return "M̄ is a callable M̄(q)"
+        me = controller.model_estimate
+        if me is not None and type(me) is not Robot:
+            return "the model estimate is not an exact vfc_pin.Robot"
     if not sensors.vector_space:
         return "the configuration is not a vector space"
     return None
@@ -109,12 +115,12 @@ def run_fastn(
     The controller is left in the state the reference loop leaves it, also
     when the user's code (a task or null-space field) raises.
     """
-    from ._controller import FusedObserver
+    from ._controller import fused
     from ._loop import run_fastn as run
     from ._plant import fused_advancer
 
-    fused = FusedObserver(controller, limits)  # type: ignore[arg-type]
+    ctrl = fused(controller, limits)
     try:
-        return run(fused, fused_advancer(model), sensors, q, v, q_meas, v_meas, N, Ts, divergence_speed, bar)
+        return run(ctrl, fused_advancer(model), sensors, q, v, q_meas, v_meas, N, Ts, divergence_speed, bar)
     finally:
-        fused.sync()
+        ctrl.sync()

@@ -358,6 +358,8 @@ def field_map(
 # Rows of the controller's buffer C (each (nv,)).
 C_TAUC, C_TAU, C_THETA, C_ER, C_BETA, C_ETA, C_STATE, C_Z, C_PHI, C_APPLIED, C_LIM, C_PLIM = range(12)
 C_ROWS = 12
+C_ACC = C_ETA  # the exact law's commanded acceleration β + K_r e_r (it has no η̄)
+C_FV, C_FC = C_STATE, C_Z  # ... and its model's friction coefficients (it has no observer state)
 # The controller's matrices, stacked in K (each (nv, nv)).
 K_MBAR, K_KR, K_G, K_MINV, K_KP, K_KI, K_KRINV = range(7)
 
@@ -471,3 +473,71 @@ def observer_law(
             for i in range(n):
                 st[i] = st[i] + Ts * e[i]
     return code
+
+
+@njit(cache=True)
+def _applied(C: np.ndarray, has_lim: bool) -> int:
+    """τ = sat(τ_c) at the controller's limits, then at the plant's; 2 if either torque is not finite."""
+    finite = True
+    for i in range(C.shape[1]):
+        tc = C[C_TAUC, i]
+        t = min(max(tc, -C[C_LIM, i]), C[C_LIM, i]) if has_lim else tc
+        C[C_TAU, i] = t
+        ta = min(max(t, -C[C_PLIM, i]), C[C_PLIM, i])
+        C[C_APPLIED, i] = ta
+        finite = finite and np.isfinite(tc) and np.isfinite(ta)
+    return 0 if finite else 2
+
+
+@njit(cache=True)
+def exact_acceleration(
+    J: np.ndarray,
+    Jd: np.ndarray,
+    nu: np.ndarray,
+    Dnu: np.ndarray,
+    v: np.ndarray,
+    tn: np.ndarray,
+    bn: np.ndarray,
+    opts: np.ndarray,
+    C: np.ndarray,
+    Kr: np.ndarray,
+) -> int:
+    """The first half of ``InverseDynamicsVFC.step`` (4): ϑ, β (:func:`field_map`), e_r, a = β + K_r e_r.
+
+    Writes rows C_THETA, C_BETA, C_ER and C_ACC; the caller then calls RNEA(q,
+    v, a) and :func:`exact_torque`. Returns 1 if J was found singular, else 0.
+    """
+    n = v.shape[0]
+    theta, beta = C[C_THETA], C[C_BETA]
+    code = 1 if field_map(J, Jd, nu, Dnu, v, tn, bn, opts, theta, beta) else 0
+    e = np.empty(n)
+    for i in range(n):
+        e[i] = theta[i] - v[i]
+        C[C_ER, i] = e[i]
+    kre = np.empty(n)
+    _matvec(Kr, e, kre)
+    for i in range(n):
+        C[C_ACC, i] = beta[i] + kre[i]
+    return code
+
+
+@njit(cache=True)
+def exact_torque(C: np.ndarray, r: np.ndarray, v: np.ndarray, opts: np.ndarray) -> int:
+    """The second half of (4): τ_c = RNEA(q, v, a) + the model's friction, saturated (``_friction.py``).
+
+    ``opts[4]``: the friction the law cancels (0 none, 1 the stick-slip
+    model's F_v v + F_c s, s = sign(v), or sign(a) at rest, 2 the smooth
+    model's F_v v + F_c tanh(v / v_s), ``opts[5]`` = 1/v_s), ``opts[6]``: has
+    limits. Returns 2 if a torque is not finite, else 0.
+    """
+    model, ivs = opts[4], opts[5]
+    for i in range(v.shape[0]):
+        fv, fc, vi = C[C_FV, i], C[C_FC, i], v[i]
+        if model == 1.0:
+            s = np.sign(vi) if vi != 0.0 else np.sign(C[C_ACC, i])
+            C[C_TAUC, i] = r[i] + (fv * vi + fc * s)
+        elif model == 2.0:
+            C[C_TAUC, i] = r[i] + (fv * vi + fc * np.tanh(vi * ivs))
+        else:
+            C[C_TAUC, i] = r[i] + 0.0
+    return _applied(C, opts[6] != 0.0)

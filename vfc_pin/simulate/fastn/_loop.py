@@ -11,11 +11,11 @@ from ..._checks import FloatArray
 from ..loop import Advance, Trace, blown_up
 from ..sensors import Sensors
 from . import _kernels as kn
-from ._controller import FusedObserver
+from ._controller import FusedExact, FusedObserver
 
 
 def run_fastn(
-    ctrl: FusedObserver,
+    ctrl: FusedObserver | FusedExact,
     advance: Advance,
     sensors: Sensors,
     q: FloatArray,
