@@ -175,6 +175,29 @@ def locate_stop(
         hi, v_hi, q_hi = t, vt, qt
 
 
+def break_away(
+    plant: Plant, q: FloatArray, v: FloatArray, te: FloatArray, fc: FloatArray, zero: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """The stick/slip decision at rest, when the first guess (all of ``zero`` stick) fails: the stuck joints.
+
+    The mode problem at the acceleration level (see :class:`~vfc_pin.simulate.plant.Plant`):
+    q̈_free = ABA(q, v, te − F_v v), and the friction torques on the joints at
+    rest Z solve :func:`box_qp` with A = (M⁻¹)_ZZ. A joint whose friction
+    reaches ±F_c slides: its F_c s is written into ``fc`` (in place), the
+    others stay stuck (0 there).
+    """
+    model, data, Fv, Fc = plant.model, plant.data, plant.Fv, plant.Fc
+    a_free = pin.aba(model, data, q, v, te - Fv * v if plant.has_viscous else te)
+    Minv = symmetric_from_upper(pin.computeMinverse(model, data, q))
+    Z = np.flatnonzero(zero)
+    f = box_qp(Minv[np.ix_(Z, Z)], a_free[Z], Fc[Z])
+    slides = np.abs(f) >= Fc[Z]
+    fc[Z] = np.where(slides, f, 0.0)
+    stuck = zero.copy()
+    stuck[Z] = ~slides
+    return stuck
+
+
 def locker(plant: Plant, lk: pin.Model, h_step: float) -> Callable[[NDArray[np.bool_]], Mode]:
     """``hold(stuck)``: lock the ``stuck`` joints in the locked copy ``lk`` (its armature), cached by mode.
 
@@ -216,7 +239,7 @@ def coulomb_advancer(plant: Plant) -> Advance:
     stages need once (the hot path of the simulator) and sets
     ``plant._decide``, the mode decision that ``Plant.acceleration`` uses.
     """
-    model, data, aba, rnea, minverse = plant.model, plant.data, pin.aba, pin.rnea, pin.computeMinverse
+    model, data, aba, rnea = plant.model, plant.data, pin.aba, pin.rnea
     Fv, Fc, Ts, n, nv, count = plant.Fv, plant.Fc, plant.Ts, plant.n_fixed, plant.nv, np.count_nonzero
     viscous, coulomb, etd = plant.has_viscous, plant.has_coulomb, plant.exponential
     h = h_step = Ts / n
@@ -259,14 +282,7 @@ def coulomb_advancer(plant: Plant) -> Advance:
         if not count(np.abs(lam) > limit):
             return acc, a, fc, still, exp
         # Some joint at rest cannot be held: the mode problem at the acceleration level.
-        a_free = aba(model, data, q, v, te - Fv * v if viscous else te)
-        Minv = symmetric_from_upper(minverse(model, data, q))
-        Z = np.flatnonzero(zero)
-        f = box_qp(Minv[np.ix_(Z, Z)], a_free[Z], Fc[Z])
-        slides = np.abs(f) >= Fc[Z]
-        fc[Z] = np.where(slides, f, 0.0)
-        stuck = zero.copy()
-        stuck[Z] = ~slides
+        stuck = break_away(plant, q, v, te, fc, zero)
         te = tau - fc
         if not stuck.any():
             acc = stage_fn(te, None)

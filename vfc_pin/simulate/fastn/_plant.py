@@ -21,15 +21,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..._checks import FloatArray
-from ..._linalg import symmetric_from_upper
 from ..plant import Plant
-from ..stick_slip import Advance, box_qp, etd_weights, locate_stop, locker
+from ..stick_slip import Advance, break_away, etd_weights, locate_stop, locker
 from . import _kernels as kn
 
 
 def fused_advancer(plant: Plant) -> Advance:
     """The advancer (q, v, τ) -> (q, v, steps) of a vector-space plant without the smooth model."""
-    model, data, aba, rnea, minverse = plant.model, plant.data, pin.aba, pin.rnea, pin.computeMinverse
+    model, data, aba, rnea = plant.model, plant.data, pin.aba, pin.rnea
     Fv, Fc, Ts, n, nv = plant.Fv, plant.Fc, plant.Ts, plant.n_fixed, plant.nv
     viscous, coulomb, etd = plant.has_viscous, plant.has_coulomb, plant.exponential
     h_step = Ts / n
@@ -79,17 +78,9 @@ def fused_advancer(plant: Plant) -> Advance:
         if kn.holds(B, rnea(model, data, Bq, Bv, a), limit):
             return lk, lkd, a, still, exp
         # Some joint at rest cannot be held: the mode problem at the acceleration level.
-        q, v, te, fc = Bq.copy(), Bv.copy(), B[kn.TE].copy(), B[kn.FC].copy()
-        zero = mode[4]
+        v, fc = Bv.copy(), B[kn.FC].copy()
         locked[0] = -1  # hold() below may lock another set
-        a_free = aba(model, data, q, v, te - Fv * v if viscous else te)
-        Minv = symmetric_from_upper(minverse(model, data, q))
-        Z = np.flatnonzero(zero)
-        f = box_qp(Minv[np.ix_(Z, Z)], a_free[Z], Fc[Z])
-        slides = np.abs(f) >= Fc[Z]
-        fc[Z] = np.where(slides, f, 0.0)
-        stuck = zero.copy()
-        stuck[Z] = ~slides
+        stuck = break_away(plant, Bq.copy(), v, B[kn.TE].copy(), fc, mode[4])
         te = tau_now[0] - fc
         B[kn.FC], B[kn.TE] = fc, te
         B[kn.TS] = te - Fv * v if viscous else te
