@@ -390,16 +390,13 @@ def test_a_non_finite_torque_stops_both_engines_alike(ur5f) -> None:
 
 
 def test_without_numba_auto_runs_the_reference_loop_and_fastn_says_why(ur5f, monkeypatch) -> None:
-    import importlib.util
+    import sys
 
-    find = importlib.util.find_spec
-    monkeypatch.setattr(
-        importlib.util, "find_spec", lambda name, *a: None if name == "numba" else find(name, *a)
-    )
+    monkeypatch.setitem(sys.modules, "numba", None)  # `import numba` raises ImportError
     jf = _ur5_field(ur5f)
     ctrl = _controllers(ur5f, jf)["robust"]
     assert vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, friction=True).info["engine"] == "reference"
-    with pytest.raises(InputError, match=r"engine 'fastn' cannot run this loop: numba is not installed"):
+    with pytest.raises(InputError, match=r"engine 'fastn' cannot run this loop: numba cannot be imported"):
         vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, engine="fastn")
 
 

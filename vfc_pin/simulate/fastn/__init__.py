@@ -39,7 +39,6 @@ cannot. numba compiles the kernels on first use and caches them on disk
 
 from __future__ import annotations
 
-import importlib.util
 from typing import Any
 
 from ..._checks import FloatArray
@@ -65,8 +64,6 @@ def unsupported(
     actuator_lag: Any = None,
 ) -> str | None:
     """Why this engine cannot run the loop, or None if it can (exact types only; see the module)."""
-    if importlib.util.find_spec("numba") is None:
-        return "numba is not installed (pip install numba)"
     if disturbance is not None or actuator_lag is not None:
         return "a disturbance or an actuator lag runs on the reference loop only"
     if type(plant) is not Robot or plant.nq != plant.nv:
@@ -93,6 +90,15 @@ def unsupported(
             return "the model estimate is not an exact vfc_pin.Robot"
     if not sensors.vector_space:
         return "the configuration is not a vector space"
+    return _numba_missing()
+
+
+def _numba_missing() -> str | None:
+    """Why numba cannot be used (not installed, or its import fails), or None; imported once per process."""
+    try:
+        import numba  # noqa: F401
+    except Exception as exc:  # an ImportError, or a broken install's own error
+        return f"numba cannot be imported ({type(exc).__name__}: {exc}; pip install numba)"
     return None
 
 
