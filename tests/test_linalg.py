@@ -5,7 +5,7 @@ import warnings
 import numpy as np
 import pytest
 
-from vfc_pin._linalg import spd_inverse
+from vfc_pin._linalg import diagonal_or_none, spd_inverse
 from vfc_pin.exceptions import NonFiniteError
 
 
@@ -60,3 +60,17 @@ def test_mass_matrix_is_crbas_upper_triangle_mirrored(panda):
     np.testing.assert_array_equal(panda.mass_matrix(q), U + np.triu(U, 1).T)
     with pytest.raises(NonFiniteError):
         panda.mass_matrix(np.full(panda.nq, np.nan))
+
+
+def test_diagonal_or_none_gives_the_bits_of_the_matrix_product() -> None:
+    rng = np.random.default_rng(4)
+    d = rng.uniform(0.1, 10.0, 7)
+    A = np.diag(d)
+    got = diagonal_or_none(A)
+    assert got is not None and np.array_equal(got, d)
+    for _ in range(200):
+        x = rng.standard_normal(7) * 10.0 ** rng.uniform(-8, 8)
+        assert np.array_equal(got * x, A @ x)
+    B = A.copy()
+    B[0, 3] = 1e-300  # any off-diagonal entry: not diagonal
+    assert diagonal_or_none(B) is None and diagonal_or_none(None) is None

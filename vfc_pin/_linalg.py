@@ -9,7 +9,8 @@ ufunc) without the checks: the result is bitwise that of
 ``numpy.linalg.inv``. Likewise the per-sample check that a callable M̄(q)
 is positive definite factorises it by NumPy's Cholesky ufunc. If NumPy ever
 drops those ufuncs, ``numpy.linalg`` is used instead. Also here: mirroring
-the upper triangle that Pinocchio's CRBA and computeMinverse fill.
+the upper triangle that Pinocchio's CRBA and computeMinverse fill, and the
+diagonal of a diagonal gain (applied as an elementwise product).
 """
 
 from __future__ import annotations
@@ -32,6 +33,13 @@ try:  # NumPy's gufunc behind numpy.linalg.inv (same LAPACK call, no checks)
     _cholesky_ufunc(np.eye(2), signature="d->d")
 except (ImportError, AttributeError, TypeError):  # pragma: no cover - another NumPy
     _inv_ufunc = _cholesky_ufunc = None
+
+
+def diagonal_or_none(A: FloatArray | None) -> FloatArray | None:
+    """The diagonal of A if A is diagonal (then d * x == A @ x bit for bit, at half the cost), else None."""
+    if A is None or np.count_nonzero(A - np.diag(np.diagonal(A))):
+        return None
+    return np.array(np.diagonal(A))
 
 
 def spd_inverse(A: FloatArray) -> FloatArray:

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, flag, floats, gain_matrix, positive_scalar, same_dims, spd
-from .._linalg import spd_inverse
+from .._linalg import diagonal_or_none, spd_inverse
 from ..exceptions import InputError
 from ..fields.base import JointField
 from .base import Controller
@@ -18,13 +18,6 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 MbarLike = Any  # constant SPD matrix (scalar, (n,) diagonal, (n, n)) or callable q -> (n, n)
-
-
-def _diagonal(A: FloatArray | None) -> FloatArray | None:
-    """The diagonal of A if A is diagonal (then d * x == A @ x bit for bit), else None."""
-    if A is None or np.count_nonzero(A - np.diag(np.diagonal(A))):
-        return None
-    return np.array(np.diagonal(A))
 
 
 class _ObserverVFC(Controller):
@@ -65,8 +58,8 @@ class _ObserverVFC(Controller):
         else:
             self.Mbar = gain_matrix(Mbar, n, "Mbar")
             self._Mbar_inv = spd_inverse(self.Mbar)  # M̄ is checked positive definite
-            self._mb_d = _diagonal(self.Mbar)
-            self._mbinv_d = _diagonal(self._Mbar_inv)
+            self._mb_d = diagonal_or_none(self.Mbar)
+            self._mbinv_d = diagonal_or_none(self._Mbar_inv)
         if model_estimate is not None:
             from ..robot import Robot
 
@@ -87,8 +80,8 @@ class _ObserverVFC(Controller):
         if self.arw_gain is not None and self.torque_limits is None:
             raise InputError("arw_gain needs torque_limits (it acts on τ_sat − τ_c)", "arw_gain")
         self.anti_windup = flag(anti_windup, "anti_windup")
-        self._kr_d = _diagonal(self.Kr)
-        self._arw_d = _diagonal(self.arw_gain)
+        self._kr_d = diagonal_or_none(self.Kr)
+        self._arw_d = diagonal_or_none(self.arw_gain)
         self._zero = np.zeros(n)
         self.z_arw = np.zeros(n)  # ∫(τ_sat − τ_c) of Sec. V-C
         self.phi_bar = np.zeros(n)
@@ -319,8 +312,8 @@ class PIVFC(_ObserverVFC):
         self.K_P = np.eye(n) / self.xi + self.Kr
         self.K_I = self.Kr / self.xi
         self._Kr_inv: FloatArray = np.asarray(np.linalg.inv(self.Kr), dtype=float)
-        self._kp_d, self._ki_d = _diagonal(self.K_P), _diagonal(self.K_I)
-        self._krinv_d = _diagonal(self._Kr_inv)
+        self._kp_d, self._ki_d = diagonal_or_none(self.K_P), diagonal_or_none(self.K_I)
+        self._krinv_d = diagonal_or_none(self._Kr_inv)
         self.integral = np.zeros(n)
         self.eta_bar = np.zeros(n)
 

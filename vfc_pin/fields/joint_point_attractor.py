@@ -9,6 +9,7 @@ import pinocchio as pin
 
 from .._checks import FloatArray, gain_matrix, vector
 from .._checks import robot as check_robot
+from .._linalg import diagonal_or_none
 from .base import JointField
 
 if TYPE_CHECKING:
@@ -39,12 +40,7 @@ class JointPointAttractor(JointField):
             self.nq = self.nv = self.q_d.shape[0]
         self.robot = robot
         self.K = gain_matrix(gain, self.nv, "gain")
-        # a diagonal K_ϑ (the usual case) as an elementwise product: the same bits as K @ x, half the cost
-        self._k = (
-            np.array(np.diagonal(self.K))
-            if not np.count_nonzero(self.K - np.diag(np.diagonal(self.K)))
-            else None
-        )
+        self._k = diagonal_or_none(self.K)  # a diagonal K_ϑ (the usual case): elementwise, the same bits
         self._manifold = robot is not None and robot.nq != robot.nv
 
     def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
