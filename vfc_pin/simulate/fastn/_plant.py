@@ -58,19 +58,14 @@ def fused_advancer(plant: Plant) -> Advance:
         return int(rk4_stage(B, aba(mdl, dat, qs, vs, ts), 3, h))
 
     bits = 1 << np.arange(nv)
-    rest: dict[int, tuple[Any, ...]] = {}  # hold's mode and the stuck joints, by decide's bit mask
-    locked = [0]  # the bit mask of the set the locked copy holds (-1: another)
+    zeros: dict[int, np.ndarray] = {}  # the joints at rest, by decide's bit mask
 
-    def at_rest(key: int) -> tuple[pin.Model, pin.Data, FloatArray, bool, bool]:
+    def at_rest(key: int, tau: FloatArray) -> tuple[pin.Model, pin.Data, FloatArray, bool, bool]:
         """``decide`` of the reference where the joints of ``key`` (F_c > 0) are at rest; sets B's mode."""
-        mode = rest.get(key)
-        if mode is None:
-            zero = (key & bits) != 0
-            mode = rest[key] = (*hold(zero), zero)
-        elif locked[0] != key:
-            hold(mode[4])
-        locked[0] = key
-        free, limit, still, exp = mode[0], mode[1], mode[2], mode[3]
+        zero = zeros.get(key)
+        if zero is None:
+            zero = zeros[key] = (key & bits) != 0
+        free, limit, still, exp = hold(zero)  # (locks the copy only if the set changed)
         B[kn.FREE] = free
         a = aba(lk, lkd, Bq, Bv, ts)  # first guess: every joint at rest sticks
         if not exact:
@@ -79,9 +74,8 @@ def fused_advancer(plant: Plant) -> Advance:
             return lk, lkd, a, still, exp
         # Some joint at rest cannot be held: the mode problem at the acceleration level.
         v, fc = Bv.copy(), B[kn.FC].copy()
-        locked[0] = -1  # hold() below may lock another set
-        stuck = break_away(plant, Bq.copy(), v, B[kn.TE].copy(), fc, mode[4])
-        te = tau_now[0] - fc
+        stuck = break_away(plant, Bq.copy(), v, B[kn.TE].copy(), fc, zero)
+        te = tau - fc
         B[kn.FC], B[kn.TE] = fc, te
         B[kn.TS] = te - Fv * v if viscous else te
         if not stuck.any():
@@ -91,12 +85,10 @@ def fused_advancer(plant: Plant) -> Advance:
         B[kn.FREE] = free
         return lk, lkd, aba(lk, lkd, Bq, Bv, ts), False, exp
 
-    tau_now: list[FloatArray] = [np.zeros(nv)]
-
-    def mode(key: int) -> tuple[pin.Model, pin.Data, FloatArray, bool, bool]:
+    def mode(key: int, tau: FloatArray) -> tuple[pin.Model, pin.Data, FloatArray, bool, bool]:
         """(model, data, q̈ at the step's start, all stuck, ETDRK4) of the mode ``decide`` found."""
         if key:
-            return at_rest(key)
+            return at_rest(key, tau)
         return model, data, aba(model, data, Bq, Bv, ts), False, etd
 
     def step_to(mdl: pin.Model, dat: pin.Data, a1: FloatArray, exp: bool, t: float) -> tuple[Any, Any]:
@@ -114,7 +106,6 @@ def fused_advancer(plant: Plant) -> Advance:
                 commit(B)
             return Bq.copy(), Bv.copy(), n
         steps = events = 0
-        tau_now[0] = tau
         first = True
         for _ in range(n):
             left = h_step
@@ -122,7 +113,7 @@ def fused_advancer(plant: Plant) -> Advance:
                 if not first:
                     status = decide_k(B, tau, True)
                 first = False
-                mdl, dat, a1, still, exp = mode(status)
+                mdl, dat, a1, still, exp = mode(status, tau)
                 if still:
                     plant.events += events
                     return Bq.copy(), Bv.copy(), steps
