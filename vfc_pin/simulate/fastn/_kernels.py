@@ -365,6 +365,20 @@ K_MBAR, K_KR, K_G, K_MINV, K_KP, K_KI, K_KRINV = range(7)
 
 
 @njit(cache=True)
+def _applied(C: np.ndarray, has_lim: bool) -> int:
+    """τ = sat(τ_c) at the controller's limits, then at the plant's; 2 if either torque is not finite."""
+    finite = True
+    for i in range(C.shape[1]):
+        tc = C[C_TAUC, i]
+        t = min(max(tc, -C[C_LIM, i]), C[C_LIM, i]) if has_lim else tc
+        C[C_TAU, i] = t
+        ta = min(max(t, -C[C_PLIM, i]), C[C_PLIM, i])
+        C[C_APPLIED, i] = ta
+        finite = finite and np.isfinite(tc) and np.isfinite(ta)
+    return 0 if finite else 2
+
+
+@njit(cache=True)
 def observer_law(
     J: np.ndarray,
     Jd: np.ndarray,
@@ -434,25 +448,13 @@ def observer_law(
         _matvec(K[K_G], C[C_Z], gz)
         for i in range(n):
             tau_pi[i] = tau_pi[i] + gz[i]
-    diff = np.zeros(n)
     for i in range(n):
-        tc = tau_pi[i]
-        C[C_TAUC, i] = tc
-        if has_lim:
-            lim = C[C_LIM, i]
-            t = min(max(tc, -lim), lim)
-            C[C_TAU, i] = t
-            diff[i] = t - tc
-        else:
-            C[C_TAU, i] = tc
-    finite = True
-    for i in range(n):
-        t, lim = C[C_TAU, i], C[C_PLIM, i]
-        ta = min(max(t, -lim), lim)
-        C[C_APPLIED, i] = ta
-        finite = finite and np.isfinite(C[C_TAUC, i]) and np.isfinite(ta)
-    if not finite:
-        code += 2
+        C[C_TAUC, i] = tau_pi[i]
+    code += _applied(C, has_lim)
+    diff = np.zeros(n)  # τ_sat − τ_c
+    if has_lim:
+        for i in range(n):
+            diff[i] = C[C_TAU, i] - C[C_TAUC, i]
     if has_lim and has_g:
         for i in range(n):
             C[C_Z, i] = C[C_Z, i] + Ts * diff[i]
@@ -473,20 +475,6 @@ def observer_law(
             for i in range(n):
                 st[i] = st[i] + Ts * e[i]
     return code
-
-
-@njit(cache=True)
-def _applied(C: np.ndarray, has_lim: bool) -> int:
-    """τ = sat(τ_c) at the controller's limits, then at the plant's; 2 if either torque is not finite."""
-    finite = True
-    for i in range(C.shape[1]):
-        tc = C[C_TAUC, i]
-        t = min(max(tc, -C[C_LIM, i]), C[C_LIM, i]) if has_lim else tc
-        C[C_TAU, i] = t
-        ta = min(max(t, -C[C_PLIM, i]), C[C_PLIM, i])
-        C[C_APPLIED, i] = ta
-        finite = finite and np.isfinite(tc) and np.isfinite(ta)
-    return 0 if finite else 2
 
 
 @njit(cache=True)
