@@ -218,6 +218,33 @@ def positive_scalar(x: Any, name: str, unit: str = "", allow_zero: bool = False)
     return val
 
 
+#: the shortest and longest semi-axis [m] of an ellipse field, and the largest ratio of the two:
+#: beyond these f = ab((u/a)² + (w/b)² − 1) over- or underflows in float64, or the curve is a segment
+SEMI_AXIS_RANGE = (1e-9, 1e6)
+SEMI_AXIS_RATIO = 1e6
+
+
+def semi_axes(x: Any, name: str = "semi_axes") -> FloatArray:
+    """An ellipse's two semi-axes (a, b) [m], each in :data:`SEMI_AXIS_RANGE`, b/a within 1/ratio..ratio."""
+    ab = vector(x, 2, name, "(2,) semi-axes (a, b) [m]")
+    lo, hi = SEMI_AXIS_RANGE
+    for i in range(2):
+        positive_scalar(float(ab[i]), f"{name}[{i}]", "m")
+        if not lo <= ab[i] <= hi:
+            raise InputError(
+                f"{name}[{i}] must be between {lo:g} and {hi:g} m, got {float(ab[i])!r} "
+                "(the field's f = ab((u/a)² + (w/b)² − 1) over- or underflows outside it)",
+                name,
+            )
+    if max(ab) / min(ab) > SEMI_AXIS_RATIO:
+        raise InputError(
+            f"{name} = {ab.tolist()} is thinner than 1:{SEMI_AXIS_RATIO:g}: such an ellipse is a segment "
+            "to rounding (its field's gradient would be rounding error); use a curve through the segment",
+            name,
+        )
+    return ab
+
+
 def gain_matrix(x: Any, n: int, name: str, symmetric_pd: bool = True) -> FloatArray:
     """Return a gain as an (n, n) matrix: scalar -> s I, vector -> diag, matrix as is.
 

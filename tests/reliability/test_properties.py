@@ -469,15 +469,41 @@ def test_junk_in_gives_a_project_error_or_a_correct_result(target):
     @given(data=st.data())
     def prop(data: st.DataObject) -> None:
         name = data.draw(st.sampled_from(sorted(target.defaults)), label="argument")
-        value = data.draw(junk_for(target.defaults[name]), label=name)
-        kwargs = {**target.defaults, **target.fixed, name: value}
-        try:
-            out = target.call(**kwargs)
-        except VfcError:
-            return  # a project error: what bad input should give
-        target.check(out)
+        attempt(target, name, data.draw(junk_for(target.defaults[name]), label=name))
 
     prop()
+
+
+def attempt(target: Target, name: str, value: Any) -> None:
+    """``target`` with ``name`` replaced by ``value``: a VfcError, or a result that passes the check."""
+    kwargs = {**target.defaults, **target.fixed, name: value}
+    try:
+        out = target.call(**kwargs)
+    except VfcError:
+        return  # a project error: what bad input should give
+    target.check(out)
+
+
+#: inputs that some Hypothesis version drew and that failed once: kept whatever a version draws, so that
+#: the property holds for every version, not for one version's derandomized examples
+KNOWN = [
+    ("ellipse_3d", "semi_axes", (0.0, 1e-300)),
+    ("ellipse_3d", "semi_axes", (1e-300, 0.1)),
+    ("ellipse_3d", "semi_axes", (1e-200, 1e-200)),
+    ("ellipse", "semi_axes", (0.2, 1e-300)),
+    ("ellipse", "semi_axes", (1e-9, 1e6)),
+    ("Robot.from_urdf", "package_dirs", math.nan),
+    ("Robot.from_urdf", "package_dirs", 3),
+    ("Robot.from_urdf", "locked_joints", math.nan),
+    ("Robot.from_urdf", "locked_joints", 1.5),
+]
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize(("name", "argument", "value"), KNOWN, ids=lambda x: repr(x)[:24])
+def test_inputs_that_once_failed(name, argument, value):
+    attempt(next(t for t in TARGETS if t.name == name), argument, value)
 
 
 def test_the_defaults_are_valid():

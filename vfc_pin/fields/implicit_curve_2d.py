@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, flag, positive_scalar, real, vector
+from .._checks import semi_axes as checked_semi_axes
 from ..exceptions import InputError
 from ._trace import point_count, trace_closed_curve
 from .base import TaskField
@@ -231,9 +232,7 @@ def ellipse(
     the f of (28)), so the paper's μ [m⁻²] and ε [m³] keep their meaning.
     """
     c = vector(center, 2, "center", "(2,)")
-    ab = vector(semi_axes, 2, "semi_axes", "(2,)")
-    for v, nm in ((ab[0], "semi_axes[0]"), (ab[1], "semi_axes[1]")):
-        positive_scalar(v, nm, "m")
+    ab = checked_semi_axes(semi_axes)
     angle = real(angle, "angle", "rad")
     ca, sa = np.cos(angle), np.sin(angle)
     Q = np.array([[ca, sa], [-sa, ca]])  # world -> ellipse frame

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, flag, positive_scalar, real, rows, vector
+from .._checks import semi_axes as checked_semi_axes
 from ..exceptions import InputError
 from ._trace import point_count, trace_closed_curve
 from .base import TaskField
@@ -391,9 +392,7 @@ def ellipse_3d(
     the same near the curve), so (28)'s μ [m⁻²] and ε [m³] keep their meaning.
     """
     c = vector(center, 3, "center", "(3,) [m]")
-    ab = vector(semi_axes, 2, "semi_axes", "(2,) [m]")
-    positive_scalar(ab[0], "semi_axes[0]", "m")
-    positive_scalar(ab[1], "semi_axes[1]", "m")
+    ab = checked_semi_axes(semi_axes)
     n, u0, w0 = _frame(normal, "normal")
     angle = real(angle, "angle", "rad")
     u = np.cos(angle) * u0 + np.sin(angle) * w0
