@@ -81,7 +81,7 @@ def test_outputs_are_moved_into_place_on_success(tmp_path, capsys, monkeypatch):
     def fake(out_dir, **kw):
         seen["dir"] = out_dir
         (out_dir / "results.md").write_text("new")
-        run = SimpleNamespace(result=SimpleNamespace(info={"engine": "fast2"}))
+        run = SimpleNamespace(result=SimpleNamespace(info={"engine": "fastn"}))
         return SimpleNamespace(rows=[], lemma1=None, runs=[run])
 
     monkeypatch.setattr(vfc_pin.paper, "run_paper", fake)

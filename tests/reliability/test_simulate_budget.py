@@ -38,8 +38,8 @@ def test_the_record_estimate_covers_the_measured_memory(arm):
 
     from vfc_pin.paper.setup import robust_controller
 
-    # the two-joint engine keeps rows of Python floats: the larger; fastn records a whole buffer per sample
-    for engine in ("fast2", "fastn", "reference"):
+    # fastn records a whole signal buffer per sample
+    for engine in ("fastn", "reference"):
         # warm up: numba's import and compilation (fastn) and the controller's construction are not the record
         vfc.simulate(arm, robust_controller(arm), Q0, duration=0.01, engine=engine)
         tracemalloc.start()

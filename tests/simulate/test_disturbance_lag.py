@@ -72,9 +72,9 @@ def test_the_disturbance_is_checked_and_its_errors_propagate(arm, jf):
         vfc.simulate(arm, ctrl, Q0, duration=0.1, disturbance=broken)
     robust = vfc.control.RobustVFC(jf, np.diag([3.0, 0.2]))
     with pytest.raises(InputError, match="reference loop only"):
-        vfc.simulate(arm, robust, Q0, duration=0.1, disturbance=lambda t: np.zeros(2), engine="fast2")
+        vfc.simulate(arm, robust, Q0, duration=0.1, disturbance=lambda t: np.zeros(2), engine="fastn")
     with pytest.raises(InputError, match="reference loop only"):
-        vfc.simulate(arm, robust, Q0, duration=0.1, actuator_lag=0.01, engine="fast2")
+        vfc.simulate(arm, robust, Q0, duration=0.1, actuator_lag=0.01, engine="fastn")
     assert vfc.simulate(arm, robust, Q0, duration=0.1, actuator_lag=0.01).info["engine"] == "reference"
 
 

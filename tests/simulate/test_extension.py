@@ -233,7 +233,8 @@ def test_a_robot_subclass_with_other_kinematics_is_honoured(arm):
         )
 
     res = assert_simulated_with_its_own_law(arm, make_for(model), make_for(arm), Q0)
-    assert res.info["engine"] == "reference"
+    # the compiled loop runs it: the field calls its robot's own kinematics, whatever the robot's class
+    assert res.info["engine"] == "fastn"
 
 
 # ------------------------------------------------------------------------ a user's own task field

@@ -8,11 +8,9 @@ import pytest
 import vfc_pin as vfc
 from vfc_pin import paper
 from vfc_pin.control import PIVFC, InverseDynamicsVFC, RobustVFC
-from vfc_pin.exceptions import InputError
+from vfc_pin.exceptions import InputError, NonFiniteError
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 from vfc_pin.simulate import fastn
-from vfc_pin.simulate.fastn import _kernels as kn
-from vfc_pin.simulate.fastn._controller import fused as fused_controller
 from vfc_pin.simulate.fastn._plant import fused_advancer
 from vfc_pin.simulate.plant import Plant
 from vfc_pin.simulate.sensors import Sensors
@@ -115,17 +113,17 @@ def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, ar
     v0 = 0.1 * rng.standard_normal(robot.nv)
     ref.reset(q0, v0)
     mine.reset(q0, v0)
-    fused = fused_controller(mine, None)
+    fused = mine.kernel()
     for _ in range(30):
         q = q0 + 0.3 * rng.standard_normal(robot.nv)
         v = rng.standard_normal(robot.nv)
         tau = ref.step(q, v)
-        fused.step(q, v)
+        fused.sample(q, v)
         C = fused.C
         got = {
-            "tau": C[kn.C_TAU],
-            "tau_command": C[kn.C_TAUC],
-            "desired_velocity": C[kn.C_THETA],
+            "tau": C[fused.tau],
+            "tau_command": C[fused.tau_command],
+            "desired_velocity": C[fused.theta],
             **{key: C[row] for key, row in zip(fused.names, fused.rows, strict=True)},
         }
         want = {"tau": tau, "tau_command": ref.tau_command, "desired_velocity": ref.desired_velocity}
@@ -300,13 +298,13 @@ def test_fastn_reports_divergence_as_the_reference(ur5f) -> None:
 
 
 # ----------------------------------------------------------------------- what runs where
-def test_auto_picks_fastn_for_the_n_joint_built_ins_and_fast2_for_two_joints(ur5f) -> None:
+def test_auto_picks_fastn_for_the_built_ins_on_n_and_two_joints(ur5f) -> None:
     jf = _ur5_field(ur5f)
     ctrl = _controllers(ur5f, jf)["robust"]
     assert vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, friction=True).info["engine"] == "fastn"
     arm = vfc.paper_arm()
     robust = RobustVFC(task_to_joint(PaperCircle(), arm), Mbar=np.diag([3.0, 0.2]))
-    assert vfc.simulate(arm, robust, np.deg2rad(paper.Q0_DEG), duration=0.01).info["engine"] == "fast2"
+    assert vfc.simulate(arm, robust, np.deg2rad(paper.Q0_DEG), duration=0.01).info["engine"] == "fastn"
 
 
 def test_what_fastn_does_not_copy_runs_on_the_reference_loop(ur5f) -> None:
@@ -319,13 +317,11 @@ def test_what_fastn_does_not_copy_runs_on_the_reference_loop(ur5f) -> None:
 
     cases = {
         "Damped": (Damped(jf, Mbar=Mbar, sample_time=0.002), {}),
-        "callable": (RobustVFC(jf, Mbar=lambda q: np.diag(Mbar), sample_time=0.002), {}),
         "smooth": (RobustVFC(jf, Mbar=Mbar, sample_time=0.002), dict(friction="smooth")),
         "disturbance": (RobustVFC(jf, Mbar=Mbar, sample_time=0.002), dict(disturbance=lambda t: np.zeros(6))),
     }
     why = {
-        "Damped": "Damped",
-        "callable": "callable",
+        "Damped": "Damped has no compiled kernel",
         "smooth": "smooth",
         "disturbance": "disturbance",
     }
@@ -337,6 +333,11 @@ def test_what_fastn_does_not_copy_runs_on_the_reference_loop(ur5f) -> None:
     model = Plant(ur5f, True, 0.02)
     sensors = Sensors(ur5f, None, None, "true", 0, 0.002)
     assert fastn.unsupported(ur5f, RobustVFC(jf, Mbar=Mbar, sample_time=0.002), sensors, model) is None
+    # a callable M̄(q) runs on the compiled loop too, and gives the reference's samples
+    make = lambda: RobustVFC(jf, Mbar=lambda q: np.diag(Mbar), sample_time=0.002)  # noqa: E731
+    (a, _), (b, _) = _both(ur5f, make, UR5_Q0, duration=0.3, friction=True)
+    assert a.info["engine"] == "fastn"
+    _assert_close(a, b)
 
 
 def test_a_task_field_of_the_users_keeps_its_maths_and_its_exceptions(ur5f) -> None:
@@ -368,7 +369,8 @@ def test_a_task_field_of_the_users_keeps_its_maths_and_its_exceptions(ur5f) -> N
     np.testing.assert_allclose(a.desired_velocity[10], th, rtol=1e-9, atol=1e-12)  # the subclass's law
 
 
-def test_a_non_finite_torque_stops_both_engines_alike(ur5f) -> None:
+def test_a_field_that_returns_nan_is_an_error_naming_it_on_both_engines(ur5f) -> None:
+    """NaN from the user's field is not a blow-up of the plant: a NonFiniteError that names the field."""
     base = _ur5_field(ur5f).field
 
     class Broken(type(base)):
@@ -384,9 +386,8 @@ def test_a_non_finite_torque_stops_both_engines_alike(ur5f) -> None:
     Broken.now = True
     make = lambda: RobustVFC(jf, Mbar=vfc.tuning.suggest_mbar(ur5f).diagonal, sample_time=0.002)  # noqa: E731
     for engine in ("fastn", "reference"):
-        res = vfc.simulate(ur5f, make(), UR5_Q0, duration=0.1, engine=engine, progress=False)
-        assert res.diverged and res.diverged_reason == "the controller returned a non-finite torque"
-        assert len(res) == 1
+        with pytest.raises(NonFiniteError, match=r"Broken.velocity_and_jacobian\(y\) is not finite at y = "):
+            vfc.simulate(ur5f, make(), UR5_Q0, duration=0.1, engine=engine, progress=False)
 
 
 def test_without_numba_auto_runs_the_reference_loop_and_fastn_says_why(ur5f, monkeypatch) -> None:
@@ -400,10 +401,10 @@ def test_without_numba_auto_runs_the_reference_loop_and_fastn_says_why(ur5f, mon
         vfc.simulate(ur5f, ctrl(), UR5_Q0, duration=0.01, engine="fastn")
 
 
-def test_the_papers_table_on_fastn_is_the_one_on_fast2() -> None:
+def test_the_papers_table_on_fastn_is_the_one_on_the_reference_loop() -> None:
     """`vfc-pin paper --engine fastn`: the paper's runs, encoders included, give its table (6 s runs)."""
     rows = []
-    for engine in ("fastn", "fast2"):
+    for engine in ("fastn", "reference"):
         exp = paper.run_paper(
             out=None, duration=6.0, figures=False, replay=False, engine=engine, transient=4.0
         )

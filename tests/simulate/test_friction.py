@@ -15,7 +15,6 @@ from vfc_pin import paper
 from vfc_pin.control.base import Controller
 from vfc_pin.exceptions import InputError, NonFiniteError, ShapeError, VfcWarning
 from vfc_pin.fields import JointPointAttractor
-from vfc_pin.simulate.fast2 import _plant as fast2_plant
 from vfc_pin.simulate.plant import Plant
 from vfc_pin.simulate.stick_slip import box_qp
 
@@ -284,8 +283,6 @@ def test_box_qp_solves_its_kkt_conditions(rng):
             inside = np.abs(f) < c
             np.testing.assert_allclose(a[inside], 0.0, atol=1e-10)  # stuck
             assert np.all(a[~inside] * np.sign(f[~inside]) >= -1e-10)  # sliding against its friction
-            if n == 2:  # the engine's closed form gives the same torques
-                np.testing.assert_allclose(fast2_plant._qp2(A[0, 0], A[0, 1], A[1, 1], *b, *c), f, atol=1e-12)
 
 
 # ---------------------------------------------------------------- warnings

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._checks import FloatArray
+from .._compiled import law
 from ..exceptions import InputError
 from ..robot import smooth_friction
 
@@ -30,6 +31,7 @@ def friction_option(friction: Any) -> str | None:
     raise InputError(f"friction must be False, True, 'coulomb' or 'smooth', got {friction!r}", "friction")
 
 
+@law
 def coulomb_compensation(v: FloatArray, a: FloatArray, Fv: FloatArray, Fc: FloatArray) -> FloatArray:
     """F_v v + F_c s [N m]: s = sign(v) where v != 0, else sign(a), the commanded acceleration's.
 
@@ -39,9 +41,27 @@ def coulomb_compensation(v: FloatArray, a: FloatArray, Fv: FloatArray, Fc: Float
     breaks away with q̈ = a exactly; where a_i = 0 it stays, as commanded).
     A compensation with tanh(v / v_s) gives nothing at rest, and there a
     stick-slip plant stays stuck whenever the law's torque is below F_c.
+    The one (compiled) body; float (nv,) arrays in, a new (nv,) array out.
     """
-    s = np.where(v != 0.0, np.sign(v), np.sign(a))
-    return np.asarray(Fv * v + Fc * s, dtype=float)
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        s = np.sign(v[i]) if v[i] != 0.0 else np.sign(a[i])
+        out[i] = Fv[i] * v[i] + Fc[i] * s
+    return out
+
+
+#: the codes of the friction models a law cancels, for the compiled bodies
+FRICTION_CODES = {None: 0, "coulomb": 1, "smooth": 2}
+
+
+@law
+def compensation(model: int, v: FloatArray, a: FloatArray, Fv: FloatArray, Fc: FloatArray, ivs: float) -> Any:
+    """The torque [N m] that cancels friction model ``model`` (:data:`FRICTION_CODES`), a new (nv,) array."""
+    if model == 1:
+        return coulomb_compensation(v, a, Fv, Fc)
+    if model == 2:
+        return smooth_friction(v, Fv, Fc, ivs)
+    return np.zeros(v.shape[0])
 
 
 def friction_compensation(model: str | None, robot: Robot, v: FloatArray, a: FloatArray, width: float) -> Any:
@@ -50,8 +70,8 @@ def friction_compensation(model: str | None, robot: Robot, v: FloatArray, a: Flo
     ``a`` [rad/s²] is the acceleration the law commands (the direction a joint
     at rest will take), ``width`` the smooth model's v_s [rad/s]; 0 without friction.
     """
-    if model == "coulomb":
-        return coulomb_compensation(v, a, robot.viscous_friction, robot.coulomb_friction)
-    if model == "smooth":
-        return smooth_friction(v, robot.viscous_friction, robot.coulomb_friction, 1.0 / width)
-    return 0.0
+    if model is None:
+        return 0.0
+    return compensation(
+        FRICTION_CODES[model], v, a, robot.viscous_friction, robot.coulomb_friction, 1.0 / width
+    )

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -10,7 +12,7 @@ import numpy as np
 from .._checks import FloatArray, fast_vector, positive_scalar
 from ..exceptions import ControllerStateError, InputError
 from ..fields.base import JointField
-from .saturation import check_limits, saturate
+from .saturation import apply_limits, check_limits
 
 
 class Controller(ABC):
@@ -104,9 +106,46 @@ class Controller(ABC):
     def _saturate(self, tau_c: FloatArray) -> FloatArray:
         """Store τ_c and sat(τ_c) (see :func:`~vfc_pin.control.saturate`) and return the latter."""
         self.tau_command = tau_c
-        self.tau = saturate(tau_c, self.torque_limits)
+        self.tau = apply_limits(tau_c, self.torque_limits)
         return self.tau
 
     def internals(self) -> dict[str, FloatArray]:
         """The internal signals after the last step, each (nv,)."""
         return {"e_r": self.e_r, "beta": self.beta}
+
+    def kernel(self) -> Kernel | None:
+        """How the compiled loop (``simulate(engine="fastn")``) runs this law without calling ``step``.
+
+        The public protocol of the fast path: None (the default) means the
+        loop calls :meth:`step` itself, every sample, so any controller runs
+        there with its own law. The built-in controllers return a
+        :class:`Kernel` around the same compiled body their ``step`` calls, and
+        None as soon as a subclass overrides ``step``, ``reset`` or
+        ``internals``: a user's law is never silently replaced.
+        """
+        return None
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """A controller's law as the compiled loop runs it: one sample into a signal buffer.
+
+    ``sample(q, v)`` runs one sample of the controller's law (the field's
+    public ``velocity_and_rate``, then the law's compiled body) on the
+    measured (q, v), writing every signal into rows of ``C`` (rows, nv),
+    and returns a status code (2: a non-finite torque). The loop records a
+    sample with one copy of ``C``; ``names`` and ``rows`` say where the
+    controller's :meth:`Controller.internals` are, ``tau_command``, ``tau`` and
+    ``theta`` where τ_c, sat(τ_c) and ϑ are. ``sync()`` writes the state the
+    controller's own ``step`` would have left back into it (called once,
+    after the run, also when the user's code raised).
+    """
+
+    C: FloatArray
+    sample: Callable[[FloatArray, FloatArray], int]
+    sync: Callable[[], None]
+    names: tuple[str, ...]
+    rows: tuple[int, ...]
+    tau_command: int
+    tau: int
+    theta: int

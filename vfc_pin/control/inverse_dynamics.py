@@ -4,17 +4,55 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, gain_matrix, positive_scalar, same_dims
 from .._checks import robot as check_robot
-from ..fields.base import JointField
+from .._compiled import law, matvec
+from ..fields.base import JointField, joint_velocity
 from ..robot import COULOMB_WIDTH
-from ._friction import friction_compensation, friction_option
-from .base import Controller
+from ._friction import FRICTION_CODES, compensation, friction_option
+from .base import Controller, Kernel
+from .saturation import clip_into
 
 if TYPE_CHECKING:
     from ..robot import Robot
+
+
+#: rows of the exact law's signal buffer ``C`` (each (nv,))
+TAUC, TAU, THETA, ER, BETA, ACC, FV, FC, LIM = range(9)
+C_ROWS = 9
+
+
+@law
+def exact_acceleration(v: FloatArray, C: FloatArray, Kr: FloatArray) -> None:
+    """The first half of (4): e_r = ϑ − v, a = β + K_r e_r (rows ER and ACC, from THETA and BETA)."""
+    n = v.shape[0]
+    e = np.empty(n)
+    for i in range(n):
+        e[i] = C[THETA, i] - v[i]
+        C[ER, i] = e[i]
+    kre = np.empty(n)
+    matvec(Kr, e, kre)
+    for i in range(n):
+        C[ACC, i] = C[BETA, i] + kre[i]
+
+
+@law
+def exact_torque(
+    r: FloatArray, v: FloatArray, C: FloatArray, model: int, ivs: float, has_limits: bool
+) -> int:
+    """The second half of (4): τ_c = RNEA(q, v, a) + the model's friction, τ = sat(τ_c); 2 if not finite.
+
+    ``r`` is RNEA(q, v, a) on the controller's model; ``model`` the friction
+    it cancels (:data:`~vfc_pin.control._friction.FRICTION_CODES`), with the
+    coefficients in rows FV and FC and 1/v_s = ``ivs``.
+    """
+    comp = compensation(model, v, C[ACC], C[FV], C[FC], ivs)
+    for i in range(v.shape[0]):
+        C[TAUC, i] = r[i] + comp[i]
+    return 0 if clip_into(C[TAUC], C[LIM], has_limits, C[TAU]) else 2
 
 
 class InverseDynamicsVFC(Controller):
@@ -62,21 +100,66 @@ class InverseDynamicsVFC(Controller):
         self.friction_model = friction_option(friction)
         self.friction = self.friction_model is not None
         self.coulomb_width = positive_scalar(coulomb_width, "coulomb_width", "rad/s")
+        C = self._C = np.zeros((C_ROWS, self.nv))
+        C[FV], C[FC] = robot.viscous_friction, robot.coulomb_friction
+        C[LIM] = np.inf if self.torque_limits is None else self.torque_limits
 
     def reset(self, q: Any, v: Any) -> None:
         """The law is static: only checks the first measurement (q [rad], v [rad/s])."""
         self._checked_reset(q, v)
 
+    def _sample(self, q: FloatArray, v: FloatArray) -> int:
+        """(4) on the buffer: the field, :func:`exact_acceleration`, RNEA, :func:`exact_torque`."""
+        C, r = self._C, self.robot
+        C[THETA], C[BETA] = joint_velocity(self.field, q, v)
+        exact_acceleration(v, C, self.Kr)
+        tau = pin.rnea(r.model, r.data, q, v, C[ACC])
+        return exact_torque(  # type: ignore[no-any-return]
+            tau,
+            v,
+            C,
+            FRICTION_CODES[self.friction_model],
+            1.0 / self.coulomb_width,
+            self.torque_limits is not None,
+        )
+
+    def _publish(self) -> None:
+        C = self._C
+        self.desired_velocity, self.beta, self.e_r = C[THETA].copy(), C[BETA].copy(), C[ER].copy()
+        self.tau_command, self.tau = C[TAUC].copy(), C[TAU].copy()
+
     def step(self, q: Any, v: Any) -> FloatArray:
-        """(4) for one sample: τ = RNEA(q, v, β + K_r e_r) (+ the friction with ``friction``) [N m]."""
+        """(4) for one sample: τ = RNEA(q, v, β + K_r e_r) (+ the friction with ``friction``) [N m].
+
+        The arithmetic is :func:`exact_acceleration` and :func:`exact_torque`
+        (compiled), around Pinocchio's RNEA.
+        """
         q, v = self._checked(q, v)
-        theta, beta = self.field.velocity_and_rate(q, v)
-        e_r = theta - v
-        self.desired_velocity, self.beta, self.e_r = theta, beta, e_r
-        a = beta + self.Kr @ e_r
-        tau = pin.rnea(self.robot.model, self.robot.data, q, v, a).copy()
-        tau += friction_compensation(self.friction_model, self.robot, v, a, self.coulomb_width)
-        return self._saturate(tau).copy()
+        self._sample(q, v)
+        self._publish()
+        return self.tau.copy()
+
+    def kernel(self) -> Kernel | None:
+        """(4)'s bodies on this controller's buffer, for the compiled loop (``Controller.kernel``).
+
+        None when a subclass overrides ``step``, ``reset`` or ``internals``.
+        """
+        cls = type(self)
+        if any(getattr(cls, m) is not getattr(InverseDynamicsVFC, m) for m in ("step", "reset", "internals")):
+            return None
+        stepped: list[bool] = []
+
+        def sample(q: FloatArray, v: FloatArray) -> int:
+            code = self._sample(q, v)
+            if not stepped:
+                stepped.append(True)
+            return code
+
+        def sync() -> None:
+            if stepped:
+                self._publish()
+
+        return Kernel(self._C, sample, sync, ("e_r", "beta"), (ER, BETA), TAUC, TAU, THETA)
 
     def __repr__(self) -> str:
         """Gains and field."""

@@ -9,10 +9,12 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, flag, floats, gain_matrix, positive_scalar, same_dims, spd
-from .._linalg import diagonal_or_none, spd_inverse
+from .._compiled import law, matvec
+from .._linalg import spd_inverse
 from ..exceptions import InputError
-from ..fields.base import JointField
-from .base import Controller
+from ..fields.base import JointField, joint_velocity
+from .base import Controller, Kernel
+from .saturation import clip_into
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -20,12 +22,122 @@ if TYPE_CHECKING:
 MbarLike = Any  # constant SPD matrix (scalar, (n,) diagonal, (n, n)) or callable q -> (n, n)
 
 
+#: rows of a controller's signal buffer ``C`` (each (nv,)): what one sample reads and writes
+TAUC, TAU, THETA, ER, BETA, ETA, STATE, Z, PHI, LIM = range(10)
+C_ROWS = 10
+#: the gain matrices of an observer law, stacked in ``K`` (each (nv, nv))
+K_MBAR, K_KR, K_G, K_MINV, K_KP, K_KI, K_KRINV = range(7)
+
+
+@law
+def observer_law(
+    v: FloatArray,
+    C: FloatArray,
+    K: FloatArray,
+    pi_form: bool,
+    xi: float,
+    Ts: float,
+    has_g: bool,
+    has_limits: bool,
+    anti_windup: bool,
+) -> int:
+    """One sample of the robust VFC (11)–(12), or of its PI form (13)–(15): the laws' one body.
+
+    Reads ϑ, β, φ̄ (rows THETA, BETA, PHI of C), the measured v, the state
+    (row STATE: the observer's w, or the PI form's ∫e_r) and z_arw (row Z).
+
+    - (11)–(12): e_r = ϑ − v, η̄ = (w + e_r)/ξ, τ_c = φ̄ + M̄(β + η̄ + K_r e_r);
+    - (13)–(15): τ_c = M̄β + φ̄ + M̄(K_P e_r + K_I ∫e_r), K_P = I/ξ + K_r,
+      K_I = K_r/ξ, and η̄ = (K_r ∫e_r + e_r)/ξ, the same estimate;
+    - both: τ_c += G_ARW z_arw (``has_g``), τ = sat(τ_c) at row LIM
+      (``has_limits``), z_arw ← z_arw + T_s(τ − τ_c) (with G_ARW and limits);
+    - the observer's explicit Euler step, with the applied torque (built-in
+      anti-reset windup, Sec. V-C; ``anti_windup``) d = M̄⁻¹(τ − τ_c):
+      w ← w + T_s(K_r e_r + d), or ∫e_r ← ∫e_r + T_s(e_r + K_r⁻¹ d).
+
+    Writes rows ER, ETA, TAUC, TAU and advances STATE and Z in place. The
+    gains are K's (nv, nv) matrices K_MBAR, K_KR, K_G, K_MINV (M̄⁻¹), K_KP,
+    K_KI, K_KRINV (K_r⁻¹). Returns 0, or 2 if τ_c or τ is not finite.
+    """
+    n = v.shape[0]
+    theta, beta, st = C[THETA], C[BETA], C[STATE]
+    e = np.empty(n)
+    for i in range(n):
+        e[i] = theta[i] - v[i]
+        C[ER, i] = e[i]
+    kre = np.empty(n)
+    matvec(K[K_KR], e, kre)
+    x = np.empty(n)
+    tau_pi = np.empty(n)
+    if not pi_form:
+        for i in range(n):
+            eta = (st[i] + e[i]) / xi  # η̄ (12)
+            C[ETA, i] = eta
+            x[i] = beta[i] + eta + kre[i]
+        matvec(K[K_MBAR], x, tau_pi)  # M̄(β + η̄ + K_r e_r) (11)
+        for i in range(n):
+            tau_pi[i] = C[PHI, i] + tau_pi[i]
+    else:
+        fp = np.empty(n)
+        matvec(K[K_KP], e, fp)
+        fi = np.empty(n)
+        matvec(K[K_KI], st, fi)
+        p = np.empty(n)
+        matvec(K[K_MBAR], beta, p)  # P = M̄β + φ̄ (14)
+        for i in range(n):
+            p[i] = C[PHI, i] + p[i]
+            x[i] = fp[i] + fi[i]
+        matvec(K[K_MBAR], x, tau_pi)
+        for i in range(n):
+            tau_pi[i] = p[i] + tau_pi[i]  # + M̄ F_PI (15)
+        kri = np.empty(n)
+        matvec(K[K_KR], st, kri)
+        for i in range(n):
+            C[ETA, i] = (kri[i] + e[i]) / xi  # η̄ = F_PI − K_r e_r
+    if has_g:
+        gz = np.empty(n)
+        matvec(K[K_G], C[Z], gz)
+        for i in range(n):
+            tau_pi[i] = tau_pi[i] + gz[i]
+    for i in range(n):
+        C[TAUC, i] = tau_pi[i]
+    finite = clip_into(C[TAUC], C[LIM], has_limits, C[TAU])
+    diff = np.zeros(n)  # τ_sat − τ_c
+    if has_limits:
+        for i in range(n):
+            diff[i] = C[TAU, i] - C[TAUC, i]
+        if has_g:
+            for i in range(n):
+                C[Z, i] = C[Z, i] + Ts * diff[i]
+    corr = has_limits and anti_windup
+    d = np.zeros(n)
+    if corr:
+        matvec(K[K_MINV], diff, d)
+    if not pi_form:  # w ← w + T_s (K_r e_r + d)
+        for i in range(n):
+            st[i] = st[i] + Ts * (kre[i] + d[i] if corr else kre[i])
+    elif corr:  # ∫e_r ← ∫e_r + T_s (e_r + K_r⁻¹ d)
+        c = np.empty(n)
+        matvec(K[K_KRINV], d, c)
+        for i in range(n):
+            st[i] = st[i] + Ts * (e[i] + c[i])
+    else:
+        for i in range(n):
+            st[i] = st[i] + Ts * e[i]
+    return 0 if finite else 2
+
+
 class _ObserverVFC(Controller):
     """Shared parts of RobustVFC and PIVFC: M̄, K_r, ξ, φ̄, saturation and ARW.
 
-    Diagonal gains (the usual case) are applied as element-wise products,
-    which give the same bits as the matrix products and cost half as much.
+    The law of both is :func:`observer_law` (compiled); ``step`` loads one
+    sample into the signal buffer, calls it and publishes the signals. The
+    compiled loop of ``simulate`` calls the same body (:meth:`kernel`).
     """
+
+    _pi_form = False
+    #: the name of the observer's state in internals(): w, or the PI form's integral
+    _state_name = "w"
 
     def __init__(
         self,
@@ -48,18 +160,14 @@ class _ObserverVFC(Controller):
         self.xi = positive_scalar(xi, "xi", "s")
         #: the callable M̄(q), or None for a constant M̄ (then ``Mbar`` is it)
         self.Mbar_fn: Callable[[FloatArray], Any] | None = None
-        self._Mbar_inv: FloatArray | None
+        K = self._K = np.zeros((7, n, n))
         if callable(Mbar):
             self.Mbar_fn = Mbar
             self.Mbar: FloatArray = np.eye(n)
-            self._Mbar_inv = np.eye(n)
-            self._mb_d: FloatArray | None = None
-            self._mbinv_d: FloatArray | None = None
         else:
             self.Mbar = gain_matrix(Mbar, n, "Mbar")
-            self._Mbar_inv = spd_inverse(self.Mbar)  # M̄ is checked positive definite
-            self._mb_d = diagonal_or_none(self.Mbar)
-            self._mbinv_d = diagonal_or_none(self._Mbar_inv)
+            K[K_MINV] = spd_inverse(self.Mbar)  # M̄ is checked positive definite
+        K[K_MBAR], K[K_KR] = self.Mbar, self.Kr
         if model_estimate is not None:
             from ..robot import Robot
 
@@ -79,18 +187,28 @@ class _ObserverVFC(Controller):
         self.arw_gain = None if arw_gain is None else gain_matrix(arw_gain, n, "arw_gain")
         if self.arw_gain is not None and self.torque_limits is None:
             raise InputError("arw_gain needs torque_limits (it acts on τ_sat − τ_c)", "arw_gain")
+        if self.arw_gain is not None:
+            K[K_G] = self.arw_gain
         self.anti_windup = flag(anti_windup, "anti_windup")
-        self._kr_d = diagonal_or_none(self.Kr)
-        self._arw_d = diagonal_or_none(self.arw_gain)
         self._zero = np.zeros(n)
+        C = self._C = np.zeros((C_ROWS, n))
+        C[LIM] = np.inf if self.torque_limits is None else self.torque_limits
         self.z_arw = np.zeros(n)  # ∫(τ_sat − τ_c) of Sec. V-C
         self.phi_bar = np.zeros(n)
+        self.eta_bar = np.zeros(n)
         if check_gains:
             from ..tuning.check import check_gains as _check_gains
 
             # ξ against the sampling bound, M̄ against M(q), over the joint range of the field's
             # robot: a GainWarning at the line that built the controller (stacklevel 4).
             _check_gains(self, stacklevel=4)
+
+    # ----------------------------------------------------------------- the state, as a public attribute
+    def _state(self) -> FloatArray:  # pragma: no cover - each form defines it
+        raise NotImplementedError
+
+    def _set_state(self, x: FloatArray) -> None:  # pragma: no cover - each form defines it
+        raise NotImplementedError
 
     # ----------------------------------------------------------------- pieces of the law
     def _load_mbar(self, q: FloatArray) -> None:
@@ -107,17 +225,10 @@ class _ObserverVFC(Controller):
         else:
             M = spd(M, self.nv, "Mbar(q)", lambda: f" at q = {np.round(q, 6).tolist()}")
         self.Mbar = M
-        self._Mbar_inv = None  # inverted only if the observer needs it (saturation)
-
-    def _mb(self, u: FloatArray) -> FloatArray:
-        """M̄ u with this sample's M̄."""
-        d = self._mb_d
-        return d * u if d is not None else self.Mbar @ u
-
-    def _kr(self, e: FloatArray) -> FloatArray:
-        """K_r e."""
-        d = self._kr_d
-        return d * e if d is not None else self.Kr @ e
+        K = self._K
+        K[K_MBAR] = M
+        if self.torque_limits is not None and self.anti_windup:
+            K[K_MINV] = spd_inverse(M)  # the observer's correction needs M̄⁻¹ only when saturating
 
     def _phi(self, q: FloatArray, v: FloatArray) -> FloatArray:
         """φ̄ = ḡ(q) + C̄(q, v) v from the model estimate (one RNEA, ``nonLinearEffects``)."""
@@ -125,37 +236,90 @@ class _ObserverVFC(Controller):
         assert r is not None
         return np.array(pin.nonLinearEffects(r.model, r.data, q, v))
 
-    def _finish(self, tau_pi: FloatArray) -> tuple[FloatArray, FloatArray | None]:
-        """Add the G_ARW term, saturate; return (τ, observer correction M̄⁻¹(τ_sat − τ_c) or None)."""
-        G = self.arw_gain
-        if G is None:
-            tau_c = tau_pi
-        else:
-            d = self._arw_d
-            tau_c = tau_pi + (d * self.z_arw if d is not None else G @ self.z_arw)
-        tau = self._saturate(tau_c)
-        if self.torque_limits is None:
-            return tau, None
-        diff = tau - tau_c
-        if G is not None:
-            self.z_arw = self.z_arw + self.sample_time * diff
-        if not self.anti_windup:
-            return tau, None
-        # The observer sees the applied torque: built-in anti-reset windup (Sec. V-C).
-        d = self._mbinv_d
-        if d is not None:
-            return tau, d * diff
-        if self._Mbar_inv is None:
-            self._Mbar_inv = spd_inverse(self.Mbar)  # M̄ is checked positive definite
-        return tau, self._Mbar_inv @ diff
-
     def _common_reset(self) -> None:
         self.z_arw = np.zeros(self.nv)
+        self.eta_bar = np.zeros(self.nv)
 
-    def _arw_internals(self, out: dict[str, FloatArray]) -> dict[str, FloatArray]:
+    def _sample(self, q: FloatArray, v: FloatArray) -> int:
+        """One sample on the signal buffer (the state in its row STATE): the field, M̄(q), φ̄, the law."""
+        theta, beta = joint_velocity(self.field, q, v)
+        if self.Mbar_fn is not None:
+            self._load_mbar(q)
+        C = self._C
+        C[THETA], C[BETA] = theta, beta
+        if self.model_estimate is not None:
+            C[PHI] = self._phi(q, v)
+        return observer_law(  # type: ignore[no-any-return]
+            v,
+            C,
+            self._K,
+            self._pi_form,
+            self.xi,
+            self.sample_time,
+            self.arw_gain is not None,
+            self.torque_limits is not None,
+            self.anti_windup,
+        )
+
+    def _publish(self) -> None:
+        """The buffer's signals and state as the controller's attributes (new arrays)."""
+        C = self._C
+        self.desired_velocity, self.beta = C[THETA].copy(), C[BETA].copy()
+        self.phi_bar = C[PHI].copy() if self.model_estimate is not None else self._zero
+        self.e_r, self.eta_bar = C[ER].copy(), C[ETA].copy()
+        self.tau_command, self.tau = C[TAUC].copy(), C[TAU].copy()
+        self._set_state(C[STATE].copy())
+        self.z_arw = C[Z].copy()
+
+    def step(self, q: Any, v: Any) -> FloatArray:
+        """One sample of :func:`observer_law` [N m]: (11)–(12) for RobustVFC, (13)–(15) for PIVFC."""
+        q, v = self._checked(q, v)
+        C = self._C
+        C[STATE], C[Z] = self._state(), self.z_arw
+        self._sample(q, v)
+        self._publish()
+        return self.tau.copy()
+
+    def internals(self) -> dict[str, FloatArray]:
+        """e_r, β, η̄ (of the last step) and the observer's state (for the next), (+ z_arw)."""
+        out = {"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, self._state_name: self._state()}
         if self.arw_gain is not None:
             out["z_arw"] = self.z_arw
         return out
+
+    def kernel(self) -> Kernel | None:
+        """:func:`observer_law` on this controller's buffers, for the compiled loop (``Controller.kernel``).
+
+        None when a subclass overrides the law (``step``, ``reset`` or
+        ``internals``): it is then simulated by calling its own ``step``.
+        """
+        cls = type(self)
+        base = PIVFC if self._pi_form else RobustVFC
+        if not isinstance(self, base) or any(
+            getattr(cls, m) is not getattr(base, m) for m in ("step", "reset", "internals")
+        ):
+            return None
+        C = self._C
+        C[STATE], C[Z] = self._state(), self.z_arw
+        names: tuple[str, ...] = ("e_r", "beta", "eta_bar", self._state_name)
+        rows: tuple[int, ...] = (ER, BETA, ETA, STATE)
+        if self.arw_gain is not None:
+            names, rows = names + ("z_arw",), rows + (Z,)
+        stepped: list[bool] = []
+
+        def sample(q: FloatArray, v: FloatArray) -> int:
+            code = self._sample(q, v)
+            if not stepped:
+                stepped.append(True)
+            return code
+
+        def sync() -> None:
+            if stepped:
+                self._publish()
+            else:
+                self._set_state(C[STATE].copy())
+
+        return Kernel(C, sample, sync, names, rows, TAUC, TAU, THETA)
 
 
 class RobustVFC(_ObserverVFC):
@@ -225,40 +389,26 @@ class RobustVFC(_ObserverVFC):
             check_gains,
         )
         self.w = np.zeros(self.nv)
-        self.eta_bar = np.zeros(self.nv)
+
+    def _state(self) -> FloatArray:
+        return self.w
+
+    def _set_state(self, x: FloatArray) -> None:
+        self.w = x
 
     def reset(self, q: Any, v: Any) -> None:
         """w(0) = −e_r(0), so that η̄(0) = 0 (q [rad], v [rad/s] the first measurement)."""
         q, v = self._checked_reset(q, v)
-        theta = self.field.velocity_and_rate(q, v)[0]
+        theta = joint_velocity(self.field, q, v)[0]
         self.w = -(theta - v)
-        self.eta_bar = np.zeros(self.nv)
         self._common_reset()
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """(11)–(12) for one sample: τ = φ̄ + M̄(β + η̄ + K_r e_r), then w ← w + T_s ẇ [N m]."""
-        q, v = self._checked(q, v)
-        theta, beta = self.field.velocity_and_rate(q, v)
-        e_r = theta - v
-        if self.Mbar_fn is not None:
-            self._load_mbar(q)
-        kre = self._kr(e_r)
-        eta = (self.w + e_r) / self.xi  # η̄ (12)
-        tau_pi = self._mb(beta + eta + kre)  # M̄(β + η̄ + K_r e_r) (11)
-        if self.model_estimate is not None:
-            phi = self._phi(q, v)
-            tau_pi = phi + tau_pi
-        else:
-            phi = self._zero
-        tau, corr = self._finish(tau_pi)
-        self.desired_velocity, self.beta, self.e_r, self.eta_bar, self.phi_bar = theta, beta, e_r, eta, phi
-        # ẇ = −β + M̄⁻¹(τ_obs − φ̄) − η̄ = K_r e_r + M̄⁻¹(τ_obs − τ_c)
-        self.w = self.w + self.sample_time * (kre if corr is None else kre + corr)
-        return tau.copy()
+        """(11)–(12) for one sample: τ = φ̄ + M̄(β + η̄ + K_r e_r), then w ← w + T_s ẇ [N m].
 
-    def internals(self) -> dict[str, FloatArray]:
-        """e_r, β, η̄ (of the last step) and the observer state w (for the next), (+ z_arw)."""
-        return self._arw_internals({"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, "w": self.w})
+        The arithmetic is :func:`observer_law`, the law's one (compiled) body.
+        """
+        return super().step(q, v)
 
     def __repr__(self) -> str:
         """Gains and field."""
@@ -281,6 +431,9 @@ class PIVFC(_ObserverVFC):
     ``eta_bar`` (η̄ = F_PI − K_r e_r, the observer's estimate in RobustVFC's
     terms) is also available, so both forms expose the same signals.
     """
+
+    _pi_form = True
+    _state_name = "integral"
 
     def __init__(
         self,
@@ -311,54 +464,29 @@ class PIVFC(_ObserverVFC):
         n = self.nv
         self.K_P = np.eye(n) / self.xi + self.Kr
         self.K_I = self.Kr / self.xi
-        self._Kr_inv: FloatArray = np.asarray(np.linalg.inv(self.Kr), dtype=float)
-        self._kp_d, self._ki_d = diagonal_or_none(self.K_P), diagonal_or_none(self.K_I)
-        self._krinv_d = diagonal_or_none(self._Kr_inv)
+        K = self._K
+        K[K_KP], K[K_KI], K[K_KRINV] = self.K_P, self.K_I, np.linalg.inv(self.Kr)
         self.integral = np.zeros(n)
-        self.eta_bar = np.zeros(n)
+
+    def _state(self) -> FloatArray:
+        return self.integral
+
+    def _set_state(self, x: FloatArray) -> None:
+        self.integral = x
 
     def reset(self, q: Any, v: Any) -> None:
         """∫e_r(0) = −K_r⁻¹ e_r(0) (q [rad], v [rad/s] the first measurement): the same start as RobustVFC."""
         q, v = self._checked_reset(q, v)
-        e_r0 = self.field.velocity_and_rate(q, v)[0] - v
-        self.integral = -self._Kr_inv @ e_r0
-        self.eta_bar = np.zeros(self.nv)
+        e_r0 = joint_velocity(self.field, q, v)[0] - v
+        self.integral = -self._K[K_KRINV] @ e_r0
         self._common_reset()
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """(13)–(15) for one sample: τ = M̄β + φ̄ + M̄(K_P e_r + K_I ∫e_r), then ∫e_r ← ∫e_r + T_s e_r [N m]."""
-        q, v = self._checked(q, v)
-        theta, beta = self.field.velocity_and_rate(q, v)
-        e_r = theta - v
-        if self.Mbar_fn is not None:
-            self._load_mbar(q)
-        I_k = self.integral
-        kp, ki = self._kp_d, self._ki_d
-        f_p = kp * e_r if kp is not None else self.K_P @ e_r
-        f_i = ki * I_k if ki is not None else self.K_I @ I_k
-        p = self._mb(beta)  # P = M̄β + φ̄ (14)
-        if self.model_estimate is not None:
-            phi = self._phi(q, v)
-            p = phi + p
-        else:
-            phi = self._zero
-        tau_pi = p + self._mb(f_p + f_i)  # + M̄ F_PI (15)
-        tau, corr = self._finish(tau_pi)
-        self.desired_velocity, self.beta, self.e_r, self.phi_bar = theta, beta, e_r, phi
-        self.eta_bar = (self._kr(I_k) + e_r) / self.xi  # η̄ = F_PI − K_r e_r, RobustVFC's estimate
-        if corr is None:
-            self.integral = I_k + self.sample_time * e_r
-        else:
-            d = self._krinv_d
-            c = d * corr if d is not None else self._Kr_inv @ corr
-            self.integral = I_k + self.sample_time * (e_r + c)
-        return tau.copy()
+        """(13)–(15) for one sample: τ = M̄β + φ̄ + M̄(K_P e_r + K_I ∫e_r), then ∫e_r ← ∫e_r + T_s e_r [N m].
 
-    def internals(self) -> dict[str, FloatArray]:
-        """e_r, β, η̄ (of the last step) and the integral ∫e_r (for the next), (+ z_arw)."""
-        return self._arw_internals(
-            {"e_r": self.e_r, "beta": self.beta, "eta_bar": self.eta_bar, "integral": self.integral}
-        )
+        The arithmetic is :func:`observer_law`, the law's one (compiled) body.
+        """
+        return super().step(q, v)
 
     def __repr__(self) -> str:
         """Gains and field."""

@@ -10,15 +10,16 @@ Subclasses fill two methods; the shared helpers live here (pink's ``Task``).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._checks import FloatArray, positive_scalar, rows, same_dims, vector
+from .._checks import FloatArray, describe, floats, positive_scalar, rows, same_dims, vector
 from .._checks import robot as check_robot
-from .._linalg import spd_inverse
-from ..exceptions import InputError
+from .._compiled import inverse, law, matvec, regular_inverse_into, tmatvec
+from ..exceptions import InputError, NonFiniteError
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -164,6 +165,114 @@ class TaskField(ABC):
         return type(self).curve_points is not TaskField.curve_points
 
 
+_F64 = np.dtype(np.float64)
+
+
+def task_velocity(field: TaskField, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``field.velocity_and_jacobian(y)``, checked: float64 arrays ν (m,) and Dν (m, m), m = ``field.dim``.
+
+    The cheap test (two exact types and shapes) passes the built-ins and any
+    field returning float64 arrays; anything else is converted, or refused
+    with an InputError naming the field, what it returned and the shapes
+    expected, never a broadcast error deep in the mapping. Finiteness is
+    checked by the mapping's body, which reports it (:func:`not_finite`).
+    """
+    out = field.velocity_and_jacobian(y)
+    m = field.dim
+    if type(out) is tuple and len(out) == 2:
+        nu, Dnu = out
+        if (
+            type(nu) is np.ndarray
+            and type(Dnu) is np.ndarray
+            and nu.dtype is _F64
+            and Dnu.dtype is _F64
+            and nu.shape == (m,)
+            and Dnu.shape == (m, m)
+        ):
+            return nu, Dnu
+    return _converted_task_velocity(field, out, m)
+
+
+def _converted_task_velocity(field: TaskField, out: Any, m: int) -> tuple[FloatArray, FloatArray]:
+    who = f"{type(field).__name__}.velocity_and_jacobian(y)"
+    try:
+        nu, Dnu = out
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{who} must return a pair (ν ({m},), Dν ({m}, {m})), got {describe(out)}", "field"
+        ) from None
+    a = floats(nu, "field", f"ν, an ({m},) array [m/s]")
+    D = floats(Dnu, "field", f"Dν, an ({m}, {m}) array [1/s]")
+    if a.shape != (m,) or D.shape != (m, m):
+        raise InputError(
+            f"{who} returned ν of shape {a.shape} and Dν of shape {D.shape}, expected ({m},) and ({m}, {m}) "
+            f"(m = the field's dim = {m})",
+            "field",
+        )
+    return np.ascontiguousarray(a), np.ascontiguousarray(D)
+
+
+def joint_velocity(field: JointField, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``field.velocity_and_rate(q, v)``, checked: finite float64 arrays ϑ and β, each (nv,).
+
+    What every controller calls once per sample. The cheap test passes
+    float64 arrays of the right shape with finite entries; anything else is
+    converted, or refused with an error naming the field, what it returned
+    and where (never a broadcast error inside a law, nor a NaN torque
+    reported as a blow-up of the plant).
+    """
+    out = field.velocity_and_rate(q, v)
+    n = field.nv
+    if type(out) is tuple and len(out) == 2:
+        th, be = out
+        if (
+            type(th) is np.ndarray
+            and type(be) is np.ndarray
+            and th.dtype is _F64
+            and be.dtype is _F64
+            and th.shape == (n,)
+            and be.shape == (n,)
+            and math.isfinite(th.dot(th) + be.dot(be))
+        ):
+            return th, be
+    return _converted_joint_velocity(field, out, n, q, v)
+
+
+def _converted_joint_velocity(
+    field: JointField, out: Any, n: int, q: FloatArray, v: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    who = f"{type(field).__name__}.velocity_and_rate(q, v)"
+    try:
+        th, be = out
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{who} must return a pair (ϑ ({n},), β ({n},)), got {describe(out)}", "field"
+        ) from None
+    a = floats(th, "field", f"ϑ, an ({n},) array [rad/s]")
+    b = floats(be, "field", f"β, an ({n},) array [rad/s²]")
+    if a.shape != (n,) or b.shape != (n,):
+        raise InputError(
+            f"{who} returned ϑ of shape {a.shape} and β of shape {b.shape}, expected ({n},) each (nv = {n})",
+            "field",
+        )
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise NonFiniteError(
+            f"{who} is not finite at q = {np.asarray(q).tolist()}, v = {np.asarray(v).tolist()}: "
+            f"ϑ = {a.tolist()}, β = {b.tolist()}",
+            "field",
+        )
+    return np.ascontiguousarray(a), np.ascontiguousarray(b)
+
+
+def not_finite(field: TaskField, y: FloatArray, nu: FloatArray, Dnu: FloatArray) -> NonFiniteError:
+    """The error for a task field whose ν or Dν at y is not finite (raised by the mappings)."""
+    return NonFiniteError(
+        f"{type(field).__name__}.velocity_and_jacobian(y) is not finite at y = {np.asarray(y).tolist()}: "
+        f"ν = {np.asarray(nu).tolist()}, Dν = {np.asarray(Dnu).tolist()}",
+        "field",
+    )
+
+
 def mapping_options(
     square: bool,
     robot: Robot,
@@ -214,13 +323,64 @@ def check_dim(field: TaskField, robot: Robot) -> None:
 
 
 def regular_inverse(A: FloatArray, sigma_min: float) -> FloatArray | None:
-    """A⁻¹ of a square mapping, or None when 1/‖A⁻¹‖_F < ``sigma_min`` (≤ σ_min(A) ≤ √m × it)."""
-    try:
-        Ainv = np.linalg.inv(A)
-    except np.linalg.LinAlgError:
-        return None
-    fro2 = float(np.einsum("ij,ij->", Ainv, Ainv))
-    return np.asarray(Ainv, dtype=float) if np.isfinite(fro2) and fro2 * sigma_min**2 < 1.0 else None
+    """A⁻¹ of a square mapping, or None when 1/‖A⁻¹‖_F < ``sigma_min`` (≤ σ_min(A) ≤ √m × it).
+
+    The body is :func:`vfc_pin._compiled.regular_inverse_into` (compiled).
+    """
+    out = np.empty(A.shape)
+    return out if regular_inverse_into(A, sigma_min, out) else None
+
+
+@law
+def damped_level_into(
+    A: FloatArray,
+    Ad: FloatArray,
+    r: FloatArray,
+    rd: FloatArray,
+    th0: FloatArray,
+    thd0: FloatArray,
+    lam: float,
+    theta: FloatArray,
+    thetad: FloatArray,
+) -> None:
+    """θ = θ0 + A⁺ r with A⁺ = Aᵀ(AAᵀ + λ²I)⁻¹, and θ̇ from (Ȧ, ṙ, θ̇0): one damped least-squares level.
+
+    The one body of every damped level (:class:`~vfc_pin.fields.TaskToJointField`,
+    :class:`~vfc_pin.fields.PoseToJointField`). With G = (AAᵀ + λ²I)⁻¹ and
+    u = G r: u̇ = G(ṙ − (ȦAᵀ + AȦᵀ)u), so θ̇ = θ̇0 + Ȧᵀu + Aᵀu̇, all as
+    matrix-vector products. λ > 0, so AAᵀ + λ²I is positive definite.
+    Writes (θ, θ̇) into ``theta`` and ``thetad``, (n,) each.
+    """
+    m, n = A.shape
+    AAt = np.empty((m, m))
+    for i in range(m):
+        for j in range(m):
+            s = 0.0
+            for k in range(n):
+                s += A[i, k] * A[j, k]
+            AAt[i, j] = s
+        AAt[i, i] += lam * lam
+    G = np.empty((m, m))
+    inverse(AAt, G)  # positive definite (λ > 0)
+    u = np.empty(m)
+    matvec(G, r, u)
+    uA = np.empty(n)
+    tmatvec(A, u, uA)  # Aᵀu
+    uAd = np.empty(n)
+    tmatvec(Ad, u, uAd)  # Ȧᵀu
+    x1 = np.empty(m)
+    matvec(Ad, uA, x1)
+    x2 = np.empty(m)
+    matvec(A, uAd, x2)
+    for i in range(m):
+        x1[i] = rd[i] - x1[i] - x2[i]
+    g = np.empty(m)
+    matvec(G, x1, g)  # u̇
+    tail = np.empty(n)
+    tmatvec(A, g, tail)
+    for i in range(n):
+        theta[i] = th0[i] + uA[i]
+        thetad[i] = thd0[i] + uAd[i] + tail[i]
 
 
 def damped_level(
@@ -232,18 +392,19 @@ def damped_level(
     thd0: FloatArray | None,
     lam: float,
 ) -> tuple[FloatArray, FloatArray]:
-    """θ = θ0 + A⁺ r with A⁺ = Aᵀ(AAᵀ + λ²I)⁻¹, and θ̇ from (Ȧ, ṙ, θ̇0): one damped least-squares level.
-
-    With G = (AAᵀ + λ²I)⁻¹ and u = G r: u̇ = G(ṙ − (ȦAᵀ + AȦᵀ)u), so
-    θ̇ = θ̇0 + Ȧᵀu + Aᵀu̇, all as matrix-vector products (xᵀA for Aᵀx:
-    ``ndarray.dot`` costs half of ``@`` on arrays this small). θ0 = θ̇0 = 0
-    when None. λ > 0, so AAᵀ + λ²I is positive definite.
-    """
-    AAt = A.dot(A.T)
-    AAt.flat[:: A.shape[0] + 1] += lam * lam
-    G = spd_inverse(AAt)
-    u = G.dot(r)
-    uA, uAd = u.dot(A), u.dot(Ad)  # Aᵀu, Ȧᵀu
-    theta = uA if th0 is None else th0 + uA
-    s = uAd if thd0 is None else thd0 + uAd
-    return theta, s + G.dot(rd - Ad.dot(uA) - A.dot(uAd)).dot(A)
+    """(θ, θ̇) of :func:`damped_level_into` as new (n,) arrays; θ0 = θ̇0 = 0 when None."""
+    n = A.shape[1]
+    theta, thetad = np.empty(n), np.empty(n)
+    zero = np.zeros(n)
+    damped_level_into(
+        A,
+        Ad,
+        r,
+        rd,
+        zero if th0 is None else th0,
+        zero if thd0 is None else thd0,
+        lam,
+        theta,
+        thetad,
+    )
+    return theta, thetad

@@ -7,8 +7,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._checks import FloatArray
+from .._compiled import law, matvec, regular_inverse_into
 from ..exceptions import InputError
-from .base import JointField, TaskField, check_dim, damped_level, mapping_options, regular_inverse
+from .base import (
+    JointField,
+    TaskField,
+    check_dim,
+    damped_level_into,
+    mapping_options,
+    not_finite,
+    regular_inverse,
+    task_velocity,
+)
 from .pose import PoseField
 from .pose_to_joint import PoseToJointField
 
@@ -16,12 +26,73 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 
-def _regular2(a: Any, b: Any, c: Any, d: Any, det: Any, s2: float) -> Any:
-    """Whether J = [[a, b], [c, d]] (det = ad − bc) has 1/‖J⁻¹‖_F > σ_min (s2 = σ_min²); floats or arrays.
+@law
+def map_task_velocity(
+    J: FloatArray,
+    Jd: FloatArray,
+    nu: FloatArray,
+    Dnu: FloatArray,
+    v: FloatArray,
+    tn: FloatArray,
+    bn: FloatArray,
+    lam: float,
+    has_nullspace: bool,
+    sigma_min: float,
+    singular_damping: float,
+    theta: FloatArray,
+    beta: FloatArray,
+) -> int:
+    """The mapping ϑ = J⁺ν + Nϑ_N and its exact β (:class:`TaskToJointField`), into ``theta``, ``beta``.
 
-    For 2 x 2, ‖J⁻¹‖_F = ‖J‖_F / |det|, so no inverse is needed; NaN gives False.
+    The one body of :meth:`TaskToJointField.velocity_and_rate`, after its
+    Pinocchio pass (J, J̇ at q, v) and the task field's ν, Dν at y(q).
+    λ = 0 (square): ϑ = J⁻¹ν, β = J⁻¹(Dν J v − J̇ ϑ) when J is regular
+    (1/‖J⁻¹‖_F > σ_min), else the damped level with λ = ``singular_damping``;
+    λ > 0: one damped level (:func:`~vfc_pin.fields.base.damped_level_into`)
+    on r = ν − J ϑ_N, ṙ = Dν J v − J̇ ϑ_N − J β_N from the null-space field's
+    (ϑ_N, β_N) = (tn, bn) (zero without one).
+
+    Returns 0, or 1 if J was found singular, or 2 if ν or Dν is not finite
+    (then ϑ and β are left unwritten).
     """
-    return (a * a + b * b + c * c + d * d) * s2 < det * det
+    m, n = J.shape
+    for i in range(m):
+        if not np.isfinite(nu[i]):
+            return 2
+        for j in range(m):
+            if not np.isfinite(Dnu[i, j]):
+                return 2
+    Jv = np.empty(m)
+    matvec(J, v, Jv)
+    dnu = np.empty(m)
+    matvec(Dnu, Jv, dnu)  # ẏ-derivative of ν: Dν J v
+    singular = 0
+    if lam == 0.0:
+        Jinv = np.empty((m, m))
+        if regular_inverse_into(J, sigma_min, Jinv):
+            matvec(Jinv, nu, theta)
+            r = np.empty(m)
+            matvec(Jd, theta, r)
+            for i in range(m):
+                r[i] = dnu[i] - r[i]
+            matvec(Jinv, r, beta)
+            return 0
+        singular = 1
+        lam = singular_damping
+    r = nu.copy()
+    rd = dnu.copy()
+    if has_nullspace:
+        t1 = np.empty(m)
+        matvec(J, tn, t1)
+        t2 = np.empty(m)
+        matvec(Jd, tn, t2)
+        t3 = np.empty(m)
+        matvec(J, bn, t3)
+        for i in range(m):
+            r[i] = nu[i] - t1[i]
+            rd[i] = dnu[i] - t2[i] - t3[i]
+    damped_level_into(J, Jd, r, rd, tn, bn, lam, theta, beta)
+    return singular
 
 
 class TaskToJointField(JointField):
@@ -77,52 +148,57 @@ class TaskToJointField(JointField):
             "task_dim < nv",
         )
         self.last_singular = False
+        self._zero = np.zeros(robot.nv)
 
     def task_field(self) -> TaskField:
         """The task field ν."""
         return self.field
 
-    def _square_inverse(self, J: FloatArray) -> FloatArray | None:
-        """J⁻¹, or None (and ``last_singular``) when J is too close to singular."""
-        if J.shape == (2, 2):  # closed form: the planar arm's hot path
-            (a, b), (c, d) = J.tolist()
-            det = a * d - b * c
-            self.last_singular = not _regular2(a, b, c, d, det, self.sigma_min**2)
-            if self.last_singular:
-                return None
-            return np.array((d / det, -b / det, -c / det, a / det)).reshape(2, 2)
-        Jinv = regular_inverse(J, self.sigma_min)
-        self.last_singular = Jinv is None
-        return Jinv
-
     def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ϑ [rad/s], β [rad/s²]) of the mapping (class docstring) in one Pinocchio pass (y, J, J̇).
 
-        The mapping's one body; q (nq,) and v (nv,) float arrays, unchecked.
+        q (nq,) and v (nv,) float arrays, unchecked. The arithmetic is
+        :func:`map_task_velocity`, the mapping's one (compiled) body.
+
+        Raises:
+            InputError: the task field returned ν or Dν of the wrong shape or
+                type, or not finite (naming the field and y).
         """
         y, J, Jd = self._arm.kinematics(q, v)
-        nu, Dnu = self.field.velocity_and_jacobian(y)
-        dnu = Dnu.dot(J.dot(v))  # (ndarray.dot: half the call cost of @ on these small arrays)
-        lam = self.damping
-        if lam == 0.0:
-            Jinv = self._square_inverse(J)
-            if Jinv is not None:
-                theta = Jinv.dot(nu)
-                return theta, Jinv.dot(dnu - Jd.dot(theta))
-            lam = self.singular_damping
-        # θ = J⁺ν + N θ_N = θ_N + J⁺(ν − J θ_N): one damped level, r = ν − J θ_N and
-        # ṙ = Dν ẏ − J̇ θ_N − J β_N.
-        if self.nullspace is None:
-            return damped_level(J, Jd, nu, dnu, None, None, lam)
-        tn, bn = self.nullspace.velocity_and_rate(q, v)
-        return damped_level(J, Jd, nu - J.dot(tn), dnu - Jd.dot(tn) - J.dot(bn), tn, bn, lam)
+        nu, Dnu = task_velocity(self.field, y)
+        ns = self.nullspace
+        if ns is None:
+            tn = bn = self._zero
+        else:
+            tn, bn = ns.velocity_and_rate(q, v)
+        n = self.nv
+        theta, beta = np.empty(n), np.empty(n)
+        code = map_task_velocity(
+            J,
+            Jd,
+            nu,
+            Dnu,
+            v,
+            tn,
+            bn,
+            self.damping,
+            ns is not None,
+            self.sigma_min,
+            self.singular_damping,
+            theta,
+            beta,
+        )
+        if code == 2:
+            raise not_finite(self.field, y, nu, Dnu)
+        self.last_singular = code == 1
+        return theta, beta
 
     def near_singular(self, q: Any) -> bool:
         """Whether J(q) is singular enough that the square, undamped mapping is damped at q."""
         J = self._arm.task_jacobian(q)
         if not self.square or self.damping > 0.0:
             return bool(np.linalg.svd(J, compute_uv=False)[-1] < self.sigma_min)
-        return self._square_inverse(J) is None
+        return regular_inverse(J, self.sigma_min) is None
 
     def manipulability(self, q: Any) -> float:
         """Smallest singular value of J(q) [m/rad]: how far from a kinematic singularity."""

@@ -26,6 +26,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .._checks import FloatArray, fast_vector, matrix, per_joint, positive_scalar, vector
+from .._compiled import law
 from .._description import RobotDescription
 from .._linalg import symmetric_from_upper
 from ..exceptions import FrameNotFoundError, InputError, URDFError, URDFNotFoundError
@@ -40,13 +41,18 @@ COULOMB_WIDTH = 0.02
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+@law
 def smooth_friction(v: FloatArray, Fv: FloatArray, Fc: FloatArray, inv_width: float) -> FloatArray:
     """τ_f = F_v v + F_c tanh(v / v_s) [N m] for v [rad/s], F_v [N m s/rad], F_c [N m], 1/v_s [s/rad].
 
-    The smooth Coulomb model's one body (the plant, the exact controller's
-    friction cancellation and :meth:`Robot.friction_torque` call it).
+    The smooth Coulomb model's one body (compiled; the plant, the exact
+    controller's friction cancellation and :meth:`Robot.friction_torque`
+    call it); v, F_v, F_c float (nv,) arrays, a new (nv,) array.
     """
-    return np.asarray(Fv * v + Fc * np.tanh(v * inv_width), dtype=float)
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        out[i] = Fv[i] * v[i] + Fc[i] * np.tanh(v[i] * inv_width)
+    return out
 
 
 def bundled_urdf_path(name: str = "cicese_2dof.urdf") -> Path:

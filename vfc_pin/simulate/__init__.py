@@ -5,8 +5,7 @@ One package, one concept per module:
 - :mod:`~vfc_pin.simulate.plant`: the arm's dynamics, friction and the RK4 step rule;
 - :mod:`~vfc_pin.simulate.sensors`: encoders, noise and the velocity estimate;
 - :mod:`~vfc_pin.simulate.loop`: the reference loop, which calls the controller's own ``step``;
-- :mod:`~vfc_pin.simulate.fast2`: the same loop on floats for the built-in two-joint case;
-- :mod:`~vfc_pin.simulate.fastn`: the reference loop with the built-ins' arithmetic compiled, for n joints;
+- :mod:`~vfc_pin.simulate.fastn`: the loop of the compiled laws (the controller's kernel, the fused plant);
 - :mod:`~vfc_pin.simulate.mujoco`: the plant integrated by MuJoCo (``engine="mujoco"``, optional extra);
 - :mod:`~vfc_pin.simulate.recorder`: the trace as a :class:`~vfc_pin.SimulationResult`.
 """
@@ -26,7 +25,7 @@ from ..control.saturation import check_limits
 from ..exceptions import InputError, SimulationDiverged, VfcWarning
 from ..result import SimulationResult
 from ..robot import COULOMB_WIDTH, Robot
-from . import budget, fast2, fastn
+from . import budget, fastn
 from .loop import actuator_lag as actuator_lag_fn
 from .loop import run_reference
 from .plant import FRICTION_MODELS, Plant, friction_model
@@ -34,7 +33,9 @@ from .recorder import assemble, progress_bar
 from .sensors import Sensors
 
 #: the engines ``simulate(engine=...)`` accepts
-ENGINES = ("auto", "reference", "fast2", "fastn", "mujoco")
+ENGINES = ("auto", "reference", "fastn", "mujoco", "fast2")
+#: engines that were merged into another, and which: asked for, they warn (FutureWarning) and run it
+RETIRED_ENGINES = {"fast2": "fastn"}
 #: the ``engine_options`` of ``engine="mujoco"`` (keywords of :class:`~vfc_pin.simulate.mujoco.MujocoPlant`)
 MUJOCO_OPTIONS = ("integrator", "timestep", "joint_limits", "contacts")
 
@@ -244,6 +245,15 @@ def simulate(
         raise InputError(f"substeps must be an integer >= 1 or None, got {substeps!r}", "substeps")
     if not isinstance(engine, str) or engine not in ENGINES:
         raise InputError(f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}", "engine")
+    if engine in RETIRED_ENGINES:
+        warnings.warn(
+            f"engine={engine!r} is retired: it ran its own copies of the laws; the compiled engine "
+            f"{RETIRED_ENGINES[engine]!r} runs the laws' one bodies, as fast; use engine="
+            f"{RETIRED_ENGINES[engine]!r} (or 'auto')",
+            FutureWarning,
+            stacklevel=2,
+        )
+        engine = RETIRED_ENGINES[engine]
     if disturbance is not None and not callable(disturbance):
         raise InputError(
             f"disturbance must be a function t -> (nv,) torque [N m] or None, "
@@ -286,12 +296,7 @@ def simulate(
     bar = progress_bar(N, progress)
     wall0 = time.perf_counter()
     try:
-        if chosen == "fast2":
-            assert model is not None
-            tr = fast2.run_fast2(
-                controller, plant, model, sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
-            )
-        elif chosen == "fastn":
+        if chosen == "fastn":
             assert model is not None
             tr = fastn.run_fastn(
                 controller, model, sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
@@ -359,12 +364,6 @@ def _choose(
     """The engine that runs the loop: the one asked for (an error saying why it cannot), or auto's pick."""
     if engine == "reference":
         return engine
-    if engine in ("auto", "fast2"):
-        why = fast2.unsupported(plant, controller, sensors, disturbance=disturbance, actuator_lag=lag_time)
-        if why is None:
-            return "fast2"
-        if engine == "fast2":
-            raise InputError(f"engine 'fast2' cannot run this loop: {why}; use engine='reference'", "engine")
     why = fastn.unsupported(plant, controller, sensors, model, disturbance=disturbance, actuator_lag=lag_time)
     if why is None:
         return "fastn"

@@ -19,7 +19,7 @@ import numpy as np
 
 from .._checks import FloatArray
 from ..control.base import Controller
-from ..control.saturation import saturate
+from ..control.saturation import apply_limits
 from ..exceptions import InputError
 from .sensors import Sensors
 
@@ -78,7 +78,7 @@ def blown_up(q: FloatArray, v: FloatArray, divergence_speed: float) -> str | Non
 
 def saturation(limits: FloatArray | None) -> Callable[[FloatArray], FloatArray]:
     """The plant's actuator limits as a function τ ↦ sat(τ) (identity without limits)."""
-    return lambda tau: saturate(tau, limits)
+    return lambda tau: apply_limits(tau, limits)
 
 
 def actuator_lag(T_a: float, Ts: float) -> Callable[[FloatArray], FloatArray]:

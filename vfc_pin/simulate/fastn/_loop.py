@@ -8,14 +8,14 @@ from typing import Any
 import numpy as np
 
 from ..._checks import FloatArray
+from ...control.base import Kernel
+from ...control.saturation import clip_into
 from ..loop import Advance, Trace, blown_up
 from ..sensors import Sensors
-from . import _kernels as kn
-from ._controller import FusedExact, FusedObserver
 
 
 def run_fastn(
-    ctrl: FusedObserver | FusedExact,
+    ctrl: Kernel,
     advance: Advance,
     sensors: Sensors,
     q: FloatArray,
@@ -24,22 +24,24 @@ def run_fastn(
     v_meas: FloatArray,
     N: int,
     Ts: float,
+    limits: FloatArray | None,
     divergence_speed: float,
     bar: Any,
 ) -> Trace:
     """The samples k = 0 … N − 1, as the reference loop runs them (same records and divergence rules).
 
-    The controller's whole sample is one row block of its buffer, recorded
-    with one copy; the torque it saturated at the plant's limits is the one
-    applied. An exception from the user's code (a task field, the null-space
-    field) propagates, as in the reference loop.
+    The controller's whole sample is its kernel's buffer, recorded with one
+    copy; its torque saturated at the plant's ``limits`` is the one applied.
+    An exception from the user's code (a task field, the null-space field)
+    propagates, as in the reference loop.
     """
     nq, nv = q.shape[0], v.shape[0]
     C = ctrl.C
     Q, V, QM, VM = np.empty((N, nq)), np.empty((N, nv)), np.empty((N, nq)), np.empty((N, nv))
-    R = np.empty((N,) + C.shape)
-    tr = Trace(Q, V, QM, VM, Q, Q)  # TC, TA set below from R
-    measure, step, applied = sensors.measure, ctrl.step, C[kn.C_APPLIED]
+    R, TA = np.empty((N,) + C.shape), np.empty((N, nv))
+    tr = Trace(Q, V, QM, VM, Q, TA)  # TC set below from R
+    measure, step, tau = sensors.measure, ctrl.sample, C[ctrl.tau]
+    has_limits, lim = limits is not None, np.full(nv, np.inf) if limits is None else limits
     isfinite, speed2 = math.isfinite, divergence_speed**2
     rk4_steps = max_substeps = 0
     n = 0
@@ -47,8 +49,10 @@ def run_fastn(
         Q[k], V[k], QM[k], VM[k] = q, v, q_meas, v_meas
         code = step(q_meas, v_meas)
         R[k] = C
+        applied = TA[k]
+        finite = clip_into(tau, lim, has_limits, applied)
         n = k + 1
-        if code & 2:
+        if code & 2 or not finite:
             tr.stop(k * Ts, "the controller returned a non-finite torque")
             break
         if k == N - 1:
@@ -72,8 +76,8 @@ def run_fastn(
             bar.update(min(200, N - bar.n))
     tr.n = n
     tr.Q, tr.V, tr.Qm, tr.Vm = Q[:n], V[:n], QM[:n], VM[:n]
-    tr.TC, tr.TA = R[:n, kn.C_TAUC], R[:n, kn.C_APPLIED]
-    tr.TH = R[:n, kn.C_THETA] if sensors.exact else None  # ϑ at the true q only if the controller saw it
+    tr.TC, tr.TA = R[:n, ctrl.tau_command], TA[:n]
+    tr.TH = R[:n, ctrl.theta] if sensors.exact else None  # ϑ at the true q only if the controller saw it
     tr.internals = {name: R[:n, row] for name, row in zip(ctrl.names, ctrl.rows, strict=True)}
     tr.rk4_steps, tr.max_substeps = rk4_steps, max_substeps
     return tr

@@ -1,0 +1,137 @@
+"""Compiling a law's one body, and the small dense algebra those bodies share.
+
+Every law of the package (a field's mapping, a controller's update, the
+plant's stages) is written once, as a plain function on float64 arrays in
+loop style, and decorated with :func:`law`. The class's public method calls
+it, and the compiled loop of ``simulate(engine="fastn")`` calls the same
+function (or a function that calls it): there is no second copy to keep in
+step. numba compiles it on first use and caches the machine code on disk
+(``__pycache__``, or ``NUMBA_CACHE_DIR``), so a fresh process loads it in
+milliseconds.
+
+Without a working numba the decorator returns the function itself: the same
+body runs as Python, slower but with the same maths (:data:`COMPILED` says
+which). Bodies therefore use only what both numba and Python accept: loops,
+NumPy's array creation and elementwise functions, ``math``-like scalars.
+
+Conventions of a body: inputs and outputs are preallocated float64 arrays
+(a numba call costs about 0.1 µs per argument, boxing a returned array more
+than a small body), and a body returns only numbers (a status code).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numpy as np
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+try:  # a broken install raises other errors than ImportError
+    from numba import njit
+
+    _njit: Any = njit
+
+    #: whether the laws are compiled by numba (False: they run as Python)
+    COMPILED = True
+    #: why they are not (the import's error), or None
+    WHY_NOT: str | None = None
+except Exception as exc:  # pragma: no cover - exercised in a subprocess by the tests
+    _njit = None  # type: ignore[no-redef]
+    COMPILED = False
+    WHY_NOT = f"numba cannot be imported ({type(exc).__name__}: {exc}); pip install numba"
+
+
+def law(fn: F) -> F:
+    """Compile ``fn`` (nopython, cached on disk); without numba, ``fn`` itself.
+
+    The returned object is what every caller uses; ``py_func`` (numba's
+    attribute, set here too without numba) is the undecorated body.
+    """
+    if _njit is None:  # pragma: no cover - without numba
+        fn.py_func = fn  # type: ignore[attr-defined]
+        return fn
+    return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+
+
+# ------------------------------------------------------------------------- small dense algebra
+@law
+def matvec(A: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = A x, (m, n) (n,) -> (m,), summed in index order."""
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@law
+def tmatvec(A: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = Aᵀ x, (m, n) (m,) -> (n,)."""
+    for j in range(A.shape[1]):
+        s = 0.0
+        for i in range(A.shape[0]):
+            s += x[i] * A[i, j]
+        out[j] = s
+
+
+@law
+def inverse(A: np.ndarray, out: np.ndarray) -> bool:
+    """A⁻¹ into ``out`` by Gauss–Jordan with partial pivoting; False if a pivot is zero or not finite."""
+    m = A.shape[0]
+    W = np.empty((m, 2 * m))
+    for i in range(m):
+        for j in range(m):
+            W[i, j] = A[i, j]
+            W[i, m + j] = 1.0 if i == j else 0.0
+    for c in range(m):
+        p, best = c, abs(W[c, c])
+        for r in range(c + 1, m):
+            if abs(W[r, c]) > best:
+                p, best = r, abs(W[r, c])
+        if not (best > 0.0) or not np.isfinite(best):
+            return False
+        if p != c:
+            for j in range(2 * m):
+                t = W[c, j]
+                W[c, j] = W[p, j]
+                W[p, j] = t
+        piv = W[c, c]
+        for j in range(2 * m):
+            W[c, j] /= piv
+        for r in range(m):
+            if r != c:
+                f = W[r, c]
+                if f != 0.0:
+                    for j in range(2 * m):
+                        W[r, j] -= f * W[c, j]
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = W[i, m + j]
+    return True
+
+
+@law
+def regular_inverse_into(A: np.ndarray, sigma_min: float, out: np.ndarray) -> bool:
+    """A⁻¹ of a square A into ``out`` if 1/‖A⁻¹‖_F >= σ_min (≤ σ_min(A) ≤ √m × it); False otherwise.
+
+    2 × 2 in closed form: ‖A⁻¹‖_F = ‖A‖_F / |det|, so the test needs no
+    inverse. NaN or infinity anywhere gives False.
+    """
+    m = A.shape[0]
+    s2 = sigma_min * sigma_min
+    if m == 2:
+        a, b, c, d = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
+        det = a * d - b * c
+        if not ((a * a + b * b + c * c + d * d) * s2 < det * det):
+            return False
+        out[0, 0], out[0, 1], out[1, 0], out[1, 1] = d / det, -b / det, -c / det, a / det
+        return True
+    if not inverse(A, out):
+        return False
+    fro2 = 0.0
+    for i in range(m):
+        for j in range(m):
+            fro2 += out[i, j] * out[i, j]
+    return bool(np.isfinite(fro2) and fro2 * s2 < 1.0)
