@@ -290,3 +290,29 @@ def float_view(a: FloatArray) -> Any:
     Typed Any: typeshed's memoryview takes only ints (the hot loops write floats).
     """
     return memoryview(a)  # type: ignore[arg-type]
+
+
+# ------------------------------------------------------------------ names: one string or a sequence of them
+def names(x: Any, name: str, what: str = "name", *, paths: bool = False) -> tuple[str, ...]:
+    """One string (a single ``what``) or a sequence of strings, as a tuple; InputError naming ``name``.
+
+    A str is one entry, never split into letters. With ``paths=True`` the
+    entries may also be ``os.PathLike`` (e.g. ``pathlib.Path``), returned as str.
+    Refused: None, numbers, bytes, mappings, sets (no order) and entries that are not strings.
+    """
+    import os
+    from collections.abc import Mapping, Sequence, Set
+
+    ok = (str, os.PathLike) if paths else (str,)
+    kind = f"a {what} or a sequence of {what}s"
+    if isinstance(x, ok):
+        x = [x]
+    elif isinstance(x, (bytes, Mapping, Set)) or not isinstance(x, (Sequence, np.ndarray)):
+        raise InputError(f"{name} must be {kind} (str), got {describe(x)}", name)
+    out: list[str] = []
+    for e in list(x):
+        s = os.fspath(e) if isinstance(e, ok) else None
+        if not isinstance(s, str):
+            raise InputError(f"{name} must be {kind} (str), got {describe(e)} in {describe(x)}", name)
+        out.append(s)
+    return tuple(out)

@@ -16,6 +16,7 @@ joint angles (length ``nv``) into q, and ``pinocchio.integrate`` (via
 
 from __future__ import annotations
 
+import math
 import pickle
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,11 +26,21 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .._checks import FloatArray, fast_vector, matrix, per_joint, positive_scalar, vector
+from .._checks import (
+    FloatArray,
+    describe,
+    fast_vector,
+    matrix,
+    names,
+    per_joint,
+    positive_scalar,
+    real,
+    vector,
+)
 from .._description import RobotDescription
 from .._linalg import symmetric_from_upper
 from ..exceptions import FrameNotFoundError, InputError, URDFError, URDFNotFoundError
-from ._inputs import _frame_id, _inertia_problem, _is_vec, _parse_task_axes
+from ._inputs import MAX_INERTIA, _frame_id, _inertia_problem, _is_vec, _parse_task_axes
 from ._loaders import RobotLoaders
 
 # The package: the Robot class and the friction law here; its constructors in _loaders.py (the base
@@ -50,12 +61,27 @@ def smooth_friction(v: FloatArray, Fv: FloatArray, Fc: FloatArray, inv_width: fl
 
 
 def bundled_urdf_path(name: str = "cicese_2dof.urdf") -> Path:
-    """Path of a URDF shipped with vfc_pin (works installed or from a checkout)."""
+    """Path of a URDF shipped with vfc_pin (works installed or from a checkout).
+
+    Args:
+        name: the file name of a bundled URDF, e.g. "cicese_2dof.urdf"; nothing
+            else (no folders, no ``..``).
+
+    Raises:
+        URDFNotFoundError: ``name`` is not a bundled file's name (the message lists them).
+    """
     here = Path(__file__).resolve().parents[1]  # vfc_pin/
-    for cand in (here / "urdf" / name, here.parent / "urdf" / name):
-        if cand.is_file():
-            return cand
-    raise URDFNotFoundError(f"bundled URDF {name!r} not found beside {here}", "name")
+    folders = [d for d in (here / "urdf", here.parent / "urdf") if d.is_dir()]
+    bundled = sorted({f.name for d in folders for f in d.iterdir() if f.suffix == ".urdf" and f.is_file()})
+    if not isinstance(name, str) or name not in bundled:
+        raise URDFNotFoundError(
+            f"name: {describe(name)} is not a bundled URDF; the bundled ones are: {', '.join(bundled)}",
+            "name",
+        )
+    for d in folders:
+        if (d / name).is_file():
+            return d / name
+    raise URDFNotFoundError(f"bundled URDF {name!r} not found beside {here}", "name")  # pragma: no cover
 
 
 #: the most memory [bytes] Pinocchio's ``Data`` of a model may take (about 33 nv³ bytes: 2 GB at
@@ -121,7 +147,7 @@ class Robot(RobotLoaders):
         self.visual_model = visual_model
         self.name = name or model.name
         self.urdf_path = urdf_path
-        self.package_dirs = list(package_dirs)
+        self.package_dirs = list(names(package_dirs, "package_dirs", "folder", paths=True))
         self.description = description
         self.task_axes, self._axes = _parse_task_axes(task_axes)
         # A slice where possible: basic indexing returns views, cheaper on the hot path.
@@ -143,6 +169,7 @@ class Robot(RobotLoaders):
         self.torque_limits = np.array(model.upperEffortLimit, dtype=float).copy()
         self.viscous_friction = np.array(model.damping, dtype=float).copy()
         self.coulomb_friction = np.array(model.friction, dtype=float).copy()
+        self._check_friction()
         self._check_inertia()
 
     # ---------------------------------------------------------------- constructors
@@ -172,6 +199,14 @@ class Robot(RobotLoaders):
         for _ in range(3):
             q = self.random_configuration(rng)
             M = self.mass_matrix(q)
+            big = float(np.max(np.abs(M))) if np.all(np.isfinite(M)) else math.inf
+            if big > MAX_INERTIA:
+                raise URDFError(
+                    f"path_or_xml: the mass matrix M(q) has an entry {big:g} kg m^2 at a sampled "
+                    f"configuration, more than MAX_INERTIA = {MAX_INERTIA:g} (sqrt of float64's max, "
+                    "1.8e308, with a margin: products of M would overflow); check the masses and lengths",
+                    "path_or_xml",
+                )
             d = np.diag(M)
             scale = max(float(d.max()), 1e-300)
             bad = [self._dof_joint_name(i) for i in range(self.nv) if d[i] <= 1e-12 * scale]
@@ -185,6 +220,22 @@ class Robot(RobotLoaders):
                 raise URDFError(
                     "path_or_xml: the mass matrix M(q) is singular at a sampled configuration "
                     f"(eigenvalues {np.linalg.eigvalsh(M)}); check the links' <inertial>",
+                    "path_or_xml",
+                )
+
+    def _check_friction(self) -> None:
+        """Raise URDFError naming the joint whose friction coefficient is not finite and >= 0."""
+        for values, what, unit in (
+            (self.viscous_friction, "viscous friction (damping)", "N m s/rad"),
+            (self.coulomb_friction, "Coulomb friction", "N m"),
+        ):
+            bad = [k for k in range(self.nv) if not (np.isfinite(values[k]) and values[k] >= 0.0)]
+            if bad:
+                k = bad[0]
+                raise URDFError(
+                    f"path_or_xml: joint {self._dof_joint_name(k)!r} has {what} {values[k]:g} {unit}, "
+                    "expected a finite number >= 0 (<dynamics damping/friction> of a URDF, "
+                    "damping/frictionloss of an MJCF)",
                     "path_or_xml",
                 )
 
@@ -322,7 +373,25 @@ class Robot(RobotLoaders):
         return np.array(pin.difference(self.model, q0, q1))
 
     def random_configuration(self, rng: np.random.Generator, margin: float = 0.0) -> FloatArray:
-        """A seeded random q within the joint limits (±π where unbounded), shrunk by ``margin`` [rad]."""
+        """A seeded random q within the joint limits (±π where unbounded), shrunk by ``margin`` [rad].
+
+        Args:
+            rng: a ``numpy.random.Generator``, e.g. ``np.random.default_rng(42)`` (not a seed).
+            margin: how far [rad or m] to stay inside each limit, finite, >= 0 and
+                less than half of every joint's range.
+
+        Raises:
+            InputError: naming ``rng`` or ``margin``.
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise InputError(
+                f"rng must be a numpy.random.Generator (e.g. np.random.default_rng(42)), got {describe(rng)}",
+                "rng",
+            )
+        if margin != 0.0:  # the default skips the checks (the plant and the tuning call it per sample)
+            margin = real(margin, "margin", "rad")
+            if margin < 0.0:
+                raise InputError(f"margin must be >= 0 [rad], got {margin!r}", "margin")
         lo = np.where(np.isfinite(self.model.lowerPositionLimit), self.model.lowerPositionLimit, -np.pi)
         hi = np.where(np.isfinite(self.model.upperPositionLimit), self.model.upperPositionLimit, np.pi)
         lo = np.maximum(lo, -np.pi)
@@ -330,6 +399,13 @@ class Robot(RobotLoaders):
         vec, idx = self._angle_layout()
         a = np.where(vec, lo[idx] + margin, -np.pi + margin)
         b = np.where(vec, hi[idx] - margin, np.pi - margin)
+        if margin != 0.0 and np.any(a >= b):
+            k = int(np.argmax(a >= b))
+            raise InputError(
+                f"margin = {margin:g} rad leaves no room in joint {self._dof_joint_name(k)!r} "
+                f"(range [{a[k] - margin:.6g}, {b[k] + margin:.6g}]): expected less than half its width",
+                "margin",
+            )
         angles = rng.uniform(a, b)  # one draw per coordinate, in order (as scalar draws would give)
         return self.configuration(angles)
 

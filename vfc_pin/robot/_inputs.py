@@ -12,6 +12,11 @@ from ..exceptions import AmbiguousFrameError, InputError
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
+#: the largest mass [kg], rotational inertia [kg m^2] and mass-matrix entry M_ij [kg m^2] accepted:
+#: 1e150 < sqrt(float64 max = 1.8e308), so the products of two entries (M², determinants, Cholesky)
+#: stay finite; a bigger body is refused at load (numpy would fail in eigvalsh, LinAlgError)
+MAX_INERTIA = 1e150
+
 
 def _parse_task_axes(task_axes: Any) -> tuple[str, list[int]]:
     if not isinstance(task_axes, str) or not task_axes:
@@ -32,9 +37,18 @@ def _inertia_problem(mass: float, inertia: Any) -> str:
     """Why (mass [kg], 3x3 rotational inertia about the COM [kg m^2]) is not a physical body, or ""."""
     if not math.isfinite(mass) or mass < 0:
         return f"mass {mass:g} kg is not finite and >= 0"
+    if mass > MAX_INERTIA:
+        return (
+            f"mass {mass:g} kg is more than MAX_INERTIA = {MAX_INERTIA:g} (products of M(q) would overflow)"
+        )
     I3 = np.asarray(inertia, dtype=float)
     if I3.shape != (3, 3) or not np.all(np.isfinite(I3)):
         return f"inertia {I3.tolist()} is not a finite 3x3 matrix"
+    if np.max(np.abs(I3)) > MAX_INERTIA:
+        return (
+            f"inertia has an entry {np.max(np.abs(I3)):g} kg m^2, more than MAX_INERTIA = {MAX_INERTIA:g} "
+            "(products of M(q) would overflow)"
+        )
     scale = max(float(np.max(np.abs(I3))), 1e-300)
     if not np.allclose(I3, I3.T, rtol=0.0, atol=1e-9 * scale):
         return f"inertia {I3.tolist()} is not symmetric"

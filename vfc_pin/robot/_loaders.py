@@ -13,8 +13,15 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from .._checks import vector
-from .._description import RobotDescription, mjcf_actuators, parse_mjcf, read_mjcf, urdf_description
+from .._checks import describe, flag, names, vector
+from .._description import (
+    RobotDescription,
+    check_mjcf_numbers,
+    mjcf_actuators,
+    parse_mjcf,
+    read_mjcf,
+    urdf_description,
+)
 from ..exceptions import InputError, JointNotFoundError, MJCFError, RobotNotFoundError, URDFError
 from ._inputs import _parse_task_axes
 from ._urdf import _mimic_joints, _read_text, _read_urdf, _validate_urdf
@@ -47,16 +54,25 @@ class RobotLoaders:
                 last frame of the model.
             task_axes: world axes of the task coordinates, e.g. "xz" or "xyz".
             locked_joints: joint names to fix (e.g. gripper fingers), held at
-                ``locked_configuration`` (default: the neutral configuration).
+                ``locked_configuration`` (default: the neutral configuration);
+                one str is one joint.
             package_dirs: folders to resolve ``package://`` mesh paths for the
-                viewer; default: the URDF's folder and its parents.
+                viewer, a sequence of str (or ``os.PathLike``); one str is one
+                folder. Default: the URDF's folder and its parents.
             locked_configuration: full-model q used for the locked joints.
 
         Raises:
             URDFNotFoundError: no file at the path.
-            URDFError: malformed XML, invalid URDF, or a singular mass matrix.
+            URDFError: malformed XML, invalid URDF, or a singular mass matrix;
+                a path the system refuses (NUL, a name too long); a joint that
+                is not revolute, continuous, prismatic or fixed, a zero axis, a
+                negative ``<dynamics>`` coefficient, a joint whose parent is its
+                child or a kinematic loop (each names the joint).
+            InputError: ``package_dirs`` or ``locked_joints`` not a str or a sequence of str.
             FrameNotFoundError, JointNotFoundError: unknown names (lists valid ones).
         """
+        if package_dirs is not None:
+            package_dirs = names(package_dirs, "package_dirs", "folder", paths=True)
         xml, path = _read_urdf(path_or_xml)
         where = str(path) if path is not None else "the XML string"
         mimic = _validate_urdf(xml, where)
@@ -103,6 +119,12 @@ class RobotLoaders:
         """
         from example_robot_data.robots_loader import ROBOTS
 
+        if not isinstance(name, str):
+            raise InputError(
+                "name must be a str, the name of an example-robot-data robot (e.g. 'panda'), "
+                f"got {describe(name)}",
+                "name",
+            )
         if name not in ROBOTS:
             raise RobotNotFoundError("robot", str(name), sorted(ROBOTS), "name")
         loader = ROBOTS[name]()
@@ -136,6 +158,7 @@ class RobotLoaders:
         task_axes: str = "xyz",
         locked_joints: Sequence[str] = (),
         locked_configuration: Any = None,
+        allow_outside_includes: bool = False,
     ) -> Robot:
         """Load an arm from an MJCF (MuJoCo XML) file path or XML text, e.g. a MuJoCo Menagerie model.
 
@@ -168,16 +191,30 @@ class RobotLoaders:
             locked_joints: joint names to fix, held at ``locked_configuration``
                 (default: the neutral configuration).
             locked_configuration: full-model q used for the locked joints.
+            allow_outside_includes: read ``<include file>`` files outside the
+                model's folder (the current folder for XML text), e.g. an
+                absolute path; default False: refused. Whatever it is, includes
+                nest at most ``vfc_pin._description.MAX_INCLUDE_DEPTH`` (8)
+                levels, ``MAX_INCLUDES`` (1000) in all, within a byte budget
+                ``MAX_MJCF_BYTES`` (16 MiB) for the model and its includes.
 
         Raises:
             MJCFNotFoundError: no file at the path.
             MJCFError: malformed XML, not ``<mujoco>``, a free or ball joint (a
-                floating base), no actuated joint, or an unactuated joint.
+                floating base), no actuated joint, or an unactuated joint; a
+                file that is not UTF-8 text; an include outside the folder, too
+                deep, too many or too big, or a file that includes itself; an
+                attribute that is not finite numbers (``pos="1e999"``), a
+                negative mass, damping, friction loss or armature (naming the
+                body); an actuator ``gear`` not finite or a ``forcerange`` /
+                ``ctrlrange`` not two numbers (naming the actuator).
             FrameNotFoundError, JointNotFoundError: unknown names (lists valid ones).
         """
+        outside = flag(allow_outside_includes, "allow_outside_includes")
         text, path = read_mjcf(path_or_xml)
         where = str(path) if path is not None else "the XML string"
-        root = parse_mjcf(text, path)
+        root = parse_mjcf(text, path, outside)
+        check_mjcf_numbers(root, where)  # before Pinocchio, which reads 1e999 as inf and mass -1 as 0
         with tempfile.TemporaryDirectory() as tmp:  # Pinocchio reads MJCF from files only
             file = Path(tmp) / "model.xml" if path is None else path
             if path is None:
@@ -243,8 +280,15 @@ class RobotLoaders:
         **kw: Any,
     ) -> Robot:
         _parse_task_axes(task_axes)
-        if isinstance(locked_joints, str):
-            locked_joints = (locked_joints,)
+        locked_joints = names(locked_joints, "locked_joints", "joint name")
+        for jid in range(1, model.njoints):  # from_urdf and from_mjcf said so first, in their terms
+            kind = model.joints[jid].shortname()
+            if any(k in kind for k in ("FreeFlyer", "Spherical", "Planar", "Composite")):
+                raise URDFError(
+                    f"model: joint {model.names[jid]!r} is a {kind}, not a joint of a fixed-base arm "
+                    "(revolute or prismatic, one degree of freedom)",
+                    "model",
+                )
         mimic: dict[str, str] = kw.pop("mimic", None) or {}
         free = {j: m for j, m in mimic.items() if j not in locked_joints and model.existJointName(j)}
         if free:  # Pinocchio would make each an independent actuated joint: not the robot

@@ -5,29 +5,16 @@ from __future__ import annotations
 import io
 import math
 import os
-import re
 from pathlib import Path
 from xml.etree import ElementTree
 
+from .._description import parse_xml, read_source, read_text
 from ..exceptions import URDFError, URDFNotFoundError
-
-_ENCODING = re.compile(rb"""^\s*<\?xml[^>]*?encoding\s*=\s*["']([A-Za-z0-9_.:-]+)["']""")
 
 
 def _read_text(path: Path, argument: str) -> str:
     """An XML file as text: UTF-8, or the encoding its declaration names; URDFError otherwise."""
-    data = path.read_bytes()
-    m = _ENCODING.match(data)
-    enc = m.group(1).decode() if m else "utf-8"
-    try:
-        text = data.decode(enc)
-    except (UnicodeDecodeError, LookupError) as exc:
-        raise URDFError(
-            f"{argument}: {str(path)!r} is not {enc} text ({exc}); save it as UTF-8", argument
-        ) from exc
-    if m and enc.lower().replace("-", "") != "utf8":  # the text is decoded now: say so to the parsers
-        text = re.sub(r"""encoding\s*=\s*["'][^"']+["']""", 'encoding="utf-8"', text, count=1)
-    return text
+    return read_text(path, argument, URDFError)
 
 
 def _mimic_joints(root: ElementTree.Element) -> dict[str, str]:
@@ -69,33 +56,103 @@ def _check_link_masses(root: ElementTree.Element, where: str) -> None:
 
 def _read_urdf(path_or_xml: str | os.PathLike[str]) -> tuple[str, Path | None]:
     """Return (xml text, path or None), with clear errors for missing or malformed input."""
-    if isinstance(path_or_xml, os.PathLike) or (isinstance(path_or_xml, str) and "<" not in path_or_xml):
-        path = Path(os.fspath(path_or_xml)).expanduser()
-        if not path.is_file():
-            raise URDFNotFoundError(
-                f"path_or_xml: no URDF file at {str(path)!r} (expected a file path or URDF XML text)",
+    return read_source(path_or_xml, "URDF", URDFError, URDFNotFoundError)
+
+
+#: the joint types of an arm (a fixed joint merges two links)
+_ARM_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
+
+
+def _number(text: str | None, default: float) -> float:
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+def _check_joints(root: ElementTree.Element, where: str) -> None:
+    """URDFError naming the joint: not an arm joint, a zero axis, negative friction, or no tree.
+
+    The links and joints must form a tree: no joint whose parent is its child, no
+    link that is the child of two joints, no loop of joints.
+    """
+    parent_of: dict[str, tuple[str, str]] = {}  # child link -> (joint, parent link)
+    for j in root.findall("joint"):
+        name, kind = j.get("name"), j.get("type")
+        if kind not in _ARM_JOINTS:
+            raise URDFError(
+                f"path_or_xml: joint {name!r} of {where} is a {kind} joint; an arm's joints are revolute, "
+                "continuous or prismatic (fixed ones merge two links): vfc_pin controls fixed-base arms",
                 "path_or_xml",
             )
-        return _read_text(path, "path_or_xml"), path.resolve()
-    if not isinstance(path_or_xml, str):
-        raise URDFError(
-            f"path_or_xml must be a file path or URDF XML text, got {type(path_or_xml).__name__}",
-            "path_or_xml",
-        )
-    return path_or_xml, None
+        axis = j.find("axis")
+        if kind != "fixed" and axis is not None:
+            try:
+                xyz = [float(x) for x in (axis.get("xyz") or "1 0 0").split()]
+            except ValueError:
+                xyz = [math.nan]
+            norm = math.hypot(*xyz) if len(xyz) == 3 else math.nan
+            if not (math.isfinite(norm) and norm > 0.0):
+                raise URDFError(
+                    f"path_or_xml: joint {name!r} of {where} has axis xyz={axis.get('xyz')!r}, expected "
+                    "three finite numbers, not all zero (the direction it turns or slides along)",
+                    "path_or_xml",
+                )
+        dyn = j.find("dynamics")
+        if dyn is not None:
+            for key, unit in (("damping", "N m s/rad"), ("friction", "N m")):
+                x = _number(dyn.get(key), 0.0)
+                if not (math.isfinite(x) and x >= 0.0):
+                    raise URDFError(
+                        f"path_or_xml: joint {name!r} of {where} has <dynamics {key}={dyn.get(key)!r}>, "
+                        f"expected a finite number >= 0 [{unit}] (a friction coefficient)",
+                        "path_or_xml",
+                    )
+        parent_el, child_el = j.find("parent"), j.find("child")
+        parent = parent_el.get("link") if parent_el is not None else None
+        child = child_el.get("link") if child_el is not None else None
+        if parent is None or child is None:
+            continue  # yourdfpy has said so
+        if parent == child:
+            raise URDFError(
+                f"path_or_xml: joint {name!r} of {where} has parent link = child link = {child!r}: "
+                "a joint whose parent is its child (a loop)",
+                "path_or_xml",
+            )
+        if child in parent_of:
+            raise URDFError(
+                f"path_or_xml: link {child!r} of {where} is the child of two joints, {parent_of[child][0]!r} "
+                f"and {name!r}: a kinematic loop (a URDF is a tree, each link has at most one parent joint)",
+                "path_or_xml",
+            )
+        parent_of[child] = (str(name), parent)
+    for start in parent_of:
+        seen = [start]
+        link = start
+        while link in parent_of:
+            link = parent_of[link][1]
+            if link in seen:
+                loop = seen[seen.index(link) :]
+                joints = ", ".join(repr(parent_of[k][0]) for k in loop)
+                raise URDFError(
+                    f"path_or_xml: the joints {joints} of {where} form a kinematic loop "
+                    f"(links {' -> '.join(loop + [link])}); a URDF is a tree",
+                    "path_or_xml",
+                )
+            seen.append(link)
 
 
 def _validate_urdf(xml: str, where: str) -> dict[str, str]:
     """Parse and validate with ElementTree and yourdfpy before Pinocchio sees it; the mimic joints."""
-    try:
-        root = ElementTree.fromstring(xml.encode() if xml.lstrip().startswith("<?xml") else xml)
-    except ElementTree.ParseError as exc:
-        raise URDFError(f"path_or_xml: malformed XML in {where}: {exc}", "path_or_xml") from exc
+    root = parse_xml(xml, where, URDFError)
     if root.tag != "robot":
         raise URDFError(
             f"path_or_xml: {where} is not a URDF: its root element is <{root.tag}>, expected <robot>",
             "path_or_xml",
         )
+    _check_joints(root, where)  # before yourdfpy and Pinocchio, whose messages would mislead
     import yourdfpy
 
     try:
