@@ -164,18 +164,13 @@ def simulate(
             takes more than 2 s of wall time.
         engine: which engine runs the loop (recorded in ``info["engine"]``):
             ``"reference"``, the loop of :mod:`vfc_pin.simulate.loop` that calls
-            the controller's own ``step``; ``"fast2"``, the same loop on Python
-            floats for the built-in controllers on two-joint arms
-            (:mod:`vfc_pin.simulate.fast2`, about twice as fast, equal to the
-            reference to rounding: ≈1e-12 rad without encoders; with encoders a
-            count can flip, see above); ``"fastn"``, the reference loop with
-            the arithmetic of ``RobustVFC``/``PIVFC`` (constant M̄) and
-            ``InverseDynamicsVFC`` on a ``TaskToJointField``
-            and of the plant compiled by numba, for any number of joints
-            (:mod:`vfc_pin.simulate.fastn`, about 2.3 times as fast on a
-            6- or 7-joint arm; the plant gives the reference's bits, the
-            mapping agrees to rounding); ``"auto"`` (default), ``"fast2"``
-            where it can run, else ``"fastn"`` where it can, else
+            the controller's own ``step``; ``"fastn"``, the compiled loop
+            (:mod:`vfc_pin.simulate.fastn`): the controller's law through its
+            public :meth:`~vfc_pin.control.Controller.kernel` (the same compiled
+            body its ``step`` calls), the field through its public
+            ``velocity_and_rate``, the plant's stages fused between Pinocchio's
+            calls (the reference plant's bits), for arms whose configuration is a
+            vector; ``"auto"`` (default), ``"fastn"`` where it can run, else
             ``"reference"``; ``"mujoco"``, the reference
             loop on a plant integrated by MuJoCo (:mod:`vfc_pin.simulate.mujoco`,
             ``pip install "vfc_pin[mujoco]"``): the same sensors, torque limits
