@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..exceptions import InputError, NonFiniteError, VfcError
 from . import _spline
 
 #: Newton's last correction below this [m] is applied by re-evaluating the cubic (then exact to rounding)
@@ -40,6 +41,7 @@ class ClosestPoint:
         """Flatten the pieces of p(u) and c(u) into rows of floats (the hot path reads them unboxed)."""
         tr = track
         dim = int(tr.nodes.shape[1])
+        self.dim = dim
         self.closed = bool(closed)
         C = tr.coef
         if dim == 2:
@@ -150,7 +152,14 @@ class ClosestPoint:
         return None
 
     def search(self, y0: float, y1: float, y2: float, lo: float, hi: float) -> tuple[float, ...]:
-        """The closest point by a search over the nodes in [lo, hi], refined by Newton (or golden section)."""
+        """The closest point by a search over the nodes in [lo, hi], refined by Newton (or golden section).
+
+        Raises:
+            NonFiniteError: y contains NaN or infinity.
+            InputError: y is so far away that its squared distance to the curve overflows.
+        """
+        if not (math.isfinite(y0) and math.isfinite(y1) and math.isfinite(y2)):
+            raise NonFiniteError(f"y contains NaN or infinity: {[y0, y1, y2][: self.dim]}", "y")
         j0 = max(0, math.ceil((lo - self.lo) * self.ih - 1e-9))
         j1 = min(self.M, math.floor((hi - self.lo) * self.ih + 1e-9))
         N = self.nodes3[j0 : j1 + 1]
@@ -161,6 +170,12 @@ class ClosestPoint:
         wrap = self.closed and j0 == 0 and j1 == self.M
         left = np.roll(d2, 1) if wrap else np.r_[np.inf, d2[:-1]]
         right = np.roll(d2, -1) if wrap else np.r_[d2[1:], np.inf]
+        if not math.isfinite(float(d2.min())):
+            raise InputError(
+                f"y = {[y0, y1, y2][: self.dim]} [m] is too far from the contour: its squared distance "
+                "overflows",
+                "y",
+            )
         reach = (math.sqrt(float(d2.min())) + self.h) ** 2
         best: tuple[float, ...] | None = None
         for j in np.flatnonzero((d2 <= left) & (d2 <= right) & (d2 <= reach)).tolist():
@@ -170,7 +185,8 @@ class ClosestPoint:
                 f = self.golden(max(lo, u0 - self.h), min(hi, u0 + self.h), y0, y1, y2, lo, hi)
             if best is None or f[13] < best[13]:
                 best = f
-        assert best is not None  # the nearest node is a local minimum
+        if best is None:  # unreachable: d2 is finite, so its smallest entry is a local minimum
+            raise VfcError(f"Contour: no closest point found for y = {[y0, y1, y2][: self.dim]}")
         return best
 
     def golden(
@@ -179,10 +195,15 @@ class ClosestPoint:
         """The foot minimising the distance on [a, b], by golden section (for degenerate spots)."""
 
         def d2(u: float) -> float:
-            f = self.at(u, y0, y1, y2, True)
-            assert f is not None  # held: never None
-            return f[13]
+            return self.held(u, y0, y1, y2)[13]
 
         u = _spline.golden_min(d2, a, b)
         f = self.at(u, y0, y1, y2, False) if self.closed or lo < u < hi else None
-        return f if f is not None else self.at(u, y0, y1, y2, True)  # type: ignore[return-value]
+        return f if f is not None else self.held(u, y0, y1, y2)
+
+    def held(self, u: float, y0: float, y1: float, y2: float) -> tuple[float, ...]:
+        """:meth:`at` u with s* held there (e = 0): always a foot."""
+        f = self.at(u, y0, y1, y2, True)
+        if f is None:  # unreachable: at() returns None only for e < 0, and held sets e = 0
+            raise VfcError(f"Contour: no foot at u = {u!r}")
+        return f
