@@ -7,44 +7,109 @@ a bad plane or speed profile).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, positive_scalar, vector
+from .._checks import FloatArray, floats, positive_scalar, vector
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _spline
 
 Speed = float | Callable[[Any], Any]
 
+#: most points ``from_points`` takes (a 200 s demonstration at 1 kHz; memory grows ~5 kB a point)
+MAX_POINTS = 200_000
+#: largest |coordinate| [m] of a contour's points or control points (beyond it, squared distances
+#: and curvatures lose all precision or overflow)
+MAX_COORDINATE = 1e6
+
 
 def _numbers(x: Any, name: str) -> FloatArray:
-    """x as a float array, or InputError naming the argument."""
+    """x as a float array (text, None, complex or ragged input refused), or InputError naming the argument."""
+    return floats(x, name, "an array of numbers [m]")
+
+
+def bounded(P: FloatArray, label: str, argument: str | None = None) -> None:
+    """NonFiniteError / InputError unless every coordinate is finite and within ±MAX_COORDINATE."""
+    arg = argument or label
+    if not np.all(np.isfinite(P)):
+        raise NonFiniteError(f"{label} contains NaN or infinity", arg)
+    big = float(np.max(np.abs(P))) if P.size else 0.0
+    if big > MAX_COORDINATE:
+        raise InputError(
+            f"{label} has a coordinate of {big:.3g} m; at most {MAX_COORDINATE:g} m is supported "
+            "(is a scale or a unit wrong?)",
+            arg,
+        )
+
+
+#: gaps between consecutive pieces up to this fraction of the curve's size are closed (rounding of
+#: fillets, arcs and transforms); larger ones are an error. Up to CHAIN_EXACT they are left as they are.
+CHAIN_SNAP, CHAIN_EXACT = 1e-6, 1e-9
+
+_SOURCE: ContextVar[tuple[str, str]] = ContextVar("vfc_pin_contour_source", default=("beziers", "beziers"))
+
+
+@contextmanager
+def source(argument: str, label: str | None = None) -> Iterator[None]:
+    """Inside, errors about the curve name ``argument`` (what the user passed: "points", "path_or_text").
+
+    :class:`~vfc_pin.fields.Contour`'s constructors build Bézier pieces from the user's input and
+    pass them to the class; without this, its checks would name the internal ``beziers``.
+    ``label`` (default: the argument) starts the messages, e.g. "points (smoothed, smoothing = 0.1 m)".
+    """
+    token = _SOURCE.set((label or argument, argument))
     try:
-        return np.array(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be an array of numbers, got {type(x).__name__}", name) from exc
+        yield
+    finally:
+        _SOURCE.reset(token)
+
+
+def blamed() -> tuple[str, str]:
+    """(label, argument) that errors about the curve name (:func:`source`; "beziers" outside it)."""
+    return _SOURCE.get()
 
 
 def check_beziers(beziers: Any, closed: bool) -> FloatArray:
-    """The pieces as a float (K, 4, dim) array: finite, chained end to start, zero-length pieces dropped."""
-    B = _numbers(beziers, "beziers")
+    """The pieces as a float (K, 4, dim) array: finite, chained end to start, zero-length pieces dropped.
+
+    Tolerances are relative to the curve's size (its largest extent): a gap between the end of a
+    piece and the start of the next up to :data:`CHAIN_SNAP` × size is closed by moving the next
+    piece's start (and its first control point, keeping its tangent) onto the end; a larger gap is an
+    error naming the argument the user passed (:func:`source`).
+    """
+    what, arg = blamed()
+    B = _numbers(beziers, arg)
     if B.ndim != 3 or B.shape[1] != 4 or B.shape[2] not in (2, 3) or len(B) == 0:
-        raise ShapeError("beziers", (-1, 4, 2), B.shape, "(K, 4, dim) control points, dim 2 or 3")
-    if not np.all(np.isfinite(B)):
-        raise NonFiniteError("beziers contains NaN or infinity", "beziers")
+        raise ShapeError(arg, (-1, 4, 2), B.shape, "(K, 4, dim) control points, dim 2 or 3")
+    bounded(B, what, arg)
     size = float(np.max(np.ptp(B.reshape(-1, B.shape[2]), axis=0)))
     if size <= 0.0:
-        raise InputError("beziers: all control points are the same point", "beziers")
+        raise InputError(f"{what}: all the points of the curve are the same point", arg)
     gap = np.linalg.norm(B[1:, 0] - B[:-1, 3], axis=1)
-    if np.any(gap > 1e-9 * size):
+    end = float(np.linalg.norm(B[-1, 3] - B[0, 0])) if closed else 0.0
+    if np.any(gap > CHAIN_SNAP * size):
         k = int(np.argmax(gap))
         raise InputError(
-            f"beziers: piece {k + 1} does not start where piece {k} ends (gap {gap[k]:.3g} m)", "beziers"
+            f"{what}: piece {k + 1} does not start where piece {k} ends (gap {gap[k]:.3g} m, "
+            f"{gap[k] / size:.2g} of the curve's size {size:.3g} m)",
+            arg,
         )
-    if closed and np.linalg.norm(B[-1, 3] - B[0, 0]) > 1e-9 * size:
-        raise InputError("beziers: a closed chain must end where it starts", "beziers")
+    if end > CHAIN_SNAP * size:
+        raise InputError(
+            f"{what}: a closed chain must end where it starts (gap {end:.3g} m, "
+            f"{end / size:.2g} of the curve's size {size:.3g} m)",
+            arg,
+        )
+    if np.any(gap > CHAIN_EXACT * size) or end > CHAIN_EXACT * size:
+        B = B.copy()
+        for k in np.flatnonzero(gap > CHAIN_EXACT * size).tolist():
+            B[k + 1, :2] += B[k, 3] - B[k + 1, 0]
+        if end > CHAIN_EXACT * size:
+            B[-1, 2:] += B[0, 0] - B[-1, 3]
     keep = np.linalg.norm(np.ptp(B, axis=1), axis=1) > 1e-12 * size  # drop zero-length pieces
     return np.ascontiguousarray(B[keep])
 
@@ -55,6 +120,7 @@ def check_simple(track: _spline.Track, dim: int) -> None:
     A fold or a cusp shows as a point where the arc-length spline's speed |p′| (1 by construction)
     drops towards 0: the samples on both sides of it are closer than their arc lengths say.
     """
+    what, arg = blamed()
     u = track.grid()
     inside = (u >= -1e-12) & (u <= track.length + 1e-12)
     mid = np.r_[u[inside], u[inside][:-1] + 0.5 * track.h]
@@ -62,7 +128,7 @@ def check_simple(track: _spline.Track, dim: int) -> None:
     if np.any(np.abs(speed - 1.0) > 0.5):
         s = float(mid[np.argmax(np.abs(speed - 1.0))])
         raise InputError(
-            f"the path turns back on itself or has a cusp near arc length s = {s:.4g} m", "points"
+            f"{what}: the path turns back on itself or has a cusp near arc length s = {s:.4g} m", arg
         )
     P = track.nodes
     P = P[inside]
@@ -81,43 +147,70 @@ def check_simple(track: _spline.Track, dim: int) -> None:
     if hit is not None:
         s = float(u[inside][idx[hit[0]]])
         raise InputError(
-            f"the path crosses itself (near arc length s = {s:.4g} m): a contour must be simple", "points"
+            f"{what}: the path crosses itself (near arc length s = {s:.4g} m): a contour must be simple", arg
         )
 
 
 def speed_values(speed: Speed, s: FloatArray) -> FloatArray:
-    """The profile at arc lengths s [m] as a checked array: finite and > 0."""
-    if callable(speed):
-        try:
-            v = np.asarray(speed(s), dtype=float)
-        except (TypeError, ValueError):
-            v = np.array([float(speed(float(x))) for x in s])
+    """The profile at arc lengths s [m] as a checked array: finite and > 0, one value per arc length.
+
+    A callable is called with the array s (a NumPy-aware function), or once per float if that raises
+    TypeError or ValueError (a function of ``math``); what it returns must be numbers (text, None,
+    complex are refused, never converted), a scalar or one per arc length. Its own other exceptions
+    propagate (a user's bug is not an input error).
+    """
+    if not callable(speed):
+        return np.full(s.shape, positive_scalar(speed, "speed", "m/s"))
+    what = "a number or an array of numbers [m/s], one per arc length"
+    try:
+        out = speed(s)
+    except (TypeError, ValueError):
+        vals = []
+        for x in s.tolist():
+            a = floats(speed(x), "speed", what)
+            if a.shape != ():
+                raise InputError(
+                    f"speed(s) must return one number [m/s] for a float s; speed({x:.6g}) returned shape "
+                    f"{a.shape}",
+                    "speed",
+                ) from None
+            vals.append(float(a))
+        v = np.array(vals)
+    else:
+        v = floats(out, "speed", what)
         if v.shape == ():
             v = np.full(s.shape, float(v))
-        if v.shape != s.shape:
-            raise ShapeError("speed", s.shape, v.shape, "speed(s) must return one value per arc length")
-    else:
-        v = np.full(s.shape, positive_scalar(speed, "speed", "m/s"))
+    if v.shape != s.shape:
+        raise ShapeError("speed", s.shape, v.shape, "speed(s) must return one value per arc length")
     bad = ~(np.isfinite(v) & (v > 0.0))
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
         raise InputError(
-            f"speed must be finite and > 0 [m/s] along the contour; speed({s[i]:.6g}) = {v[i]!r}", "speed"
+            f"speed must be finite and > 0 [m/s] along the contour; speed({s[i]:.6g}) = {float(v[i])!r}",
+            "speed",
         )
     return v
 
 
 def check_points(points: Any, closed: bool, planar: bool) -> FloatArray:
-    """The points as a float (N, 2|3) array: finite, enough of them, no repeats."""
+    """The points as a float (N, 2|3) array: finite, bounded, enough of them and not too many, no repeats."""
     P = _numbers(points, "points")
     if P.ndim != 2 or P.shape[1] not in (2, 3):
         raise ShapeError("points", (-1, 2), P.shape, "(N, 2) or (N, 3) points [m]")
     if planar and P.shape[1] != 2:
         raise InputError("plane= places planar (N, 2) points in 3-D; these points are (N, 3)", "plane")
+    if len(P) > MAX_POINTS:
+        raise InputError(
+            f"points has {len(P)} rows; at most {MAX_POINTS} are taken (subsample them, e.g. points[::k])",
+            "points",
+        )
     bad = ~np.all(np.isfinite(P), axis=1)
     if np.any(bad):
         raise NonFiniteError(f"points[{int(np.flatnonzero(bad)[0])}] contains NaN or infinity", "points")
+    bounded(P, "points")
     size = float(np.max(np.ptp(P, axis=0))) if len(P) else 0.0
+    if len(P) > 1 and size == 0.0:
+        raise InputError(f"points: all {len(P)} points are the same point {P[0].tolist()}", "points")
     if closed and len(P) > 1 and np.linalg.norm(P[-1] - P[0]) <= 1e-12 * max(size, 1e-300):
         P = P[:-1]  # the first point repeated at the end
     need = 3 if closed else 2

@@ -187,7 +187,16 @@ def through_points(P: FloatArray, closed: bool, smoothing: float) -> FloatArray:
     br = pp[0].x
     keep = (br[:-1] >= x[0] - 1e-12) & (br[1:] <= x[-1] + 1e-12) & (np.diff(br) > 1e-12 * x[-1])
     c = np.stack([p.c[:, keep] for p in pp], axis=-1)
-    return power_to_bezier(c, np.diff(br)[keep])
+    B = power_to_bezier(c, np.diff(br)[keep])
+    size = float(np.max(np.ptp(P, axis=0)))
+    got = float(np.max(np.ptp(B.reshape(-1, B.shape[2]), axis=0))) if len(B) else 0.0
+    if not got > 1e-2 * size:  # NaN too
+        raise InputError(
+            f"smoothing = {smoothing:g} m is too large for points {size:.3g} m across: the smoothing "
+            f"spline shrinks to {got:.3g} m (give an RMS distance well below the points' size)",
+            "smoothing",
+        )
+    return B
 
 
 # ---------------------------------------------------------------- corners

@@ -18,17 +18,51 @@ reads documents faithfully wins.
 from __future__ import annotations
 
 import io
+import math
 import os
+import re
 import xml.etree.ElementTree as ET
+import xml.parsers.expat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, positive_scalar, vector
+from .._checks import FloatArray, integer, positive_scalar, vector
 from ..exceptions import InputError, OptionalDependencyError
+from . import _contour_inputs as _inputs
 from . import _spline
+
+#: deepest nesting of elements read: svgelements recurses once per level (Python's stack ends near 1000)
+MAX_DEPTH = 200
+#: largest SVG file or text read [bytes]
+MAX_BYTES = 50_000_000
+#: largest |number| in an SVG geometry attribute [SVG units]: beyond it svgelements' arithmetic overflows
+MAX_SVG_NUMBER = 1e15
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_NON_FINITE = re.compile(r"(?i)(?<![a-z])(nan|inf|infinity)(?![a-z])")
+_LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Z%]*)\s*")
+_TRANSFORM = re.compile(r"\s*(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^()]*)\)\s*,?")
+_TRANSFORM_ARGS = {
+    "matrix": (6,),
+    "translate": (1, 2),
+    "scale": (1, 2),
+    "rotate": (1, 3),
+    "skewX": (1,),
+    "skewY": (1,),
+}
+#: attributes holding coordinates, lengths or transforms: their numbers must be finite and bounded
+_GEOMETRY = frozenset("x y cx cy r rx ry width height x1 y1 x2 y2 dx dy points d transform viewBox".split())
+#: lengths that must be > 0 (a zero or negative one is an error in SVG) and >= 0, per element
+_POSITIVE = {
+    "circle": ("r",),
+    "ellipse": ("rx", "ry"),
+    "rect": ("width", "height"),
+    "svg": ("width", "height"),
+}
+_NON_NEGATIVE = {"rect": ("rx", "ry")}
 
 
 @dataclass
@@ -39,64 +73,204 @@ class Subpath:
         beziers: (K, 4, 2) control points of its cubic Bézier pieces.
         is_line: (K,) which pieces are straight.
         closed: ended by ``Z`` or back at its start.
+        element: the element it comes from, for messages ("<path id='heart'>").
     """
 
     beziers: FloatArray
     is_line: np.ndarray
     closed: bool
+    element: str = "the path"
 
 
-def _source(path_or_text: Any) -> tuple[Any, str]:
-    """A stream or file name svgelements can parse, and how to name it in messages."""
+def _source(path_or_text: Any) -> tuple[bytes | str, str]:
+    """The document (text or bytes, at most MAX_BYTES) and how to name it in messages."""
     if isinstance(path_or_text, (bytes, bytearray)):
-        return io.BytesIO(bytes(path_or_text)), "the SVG text"
-    if isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<"):
-        return io.StringIO(path_or_text), "the SVG text"
-    if isinstance(path_or_text, (str, os.PathLike)):
+        data: bytes | str = bytes(path_or_text)
+        what = "the SVG text"
+    elif isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<"):
+        data, what = path_or_text, "the SVG text"
+    elif isinstance(path_or_text, (str, os.PathLike)):
         p = Path(path_or_text)
         if not p.is_file():
             raise InputError(
                 f"path_or_text: no SVG file {str(p)!r} (give a file path, or the SVG text starting with '<')",
                 "path_or_text",
             )
-        return str(p), repr(str(p))
-    raise InputError(
-        f"path_or_text must be a file path or the SVG text, got {type(path_or_text).__name__}", "path_or_text"
-    )
+        what = repr(str(p))
+        if p.stat().st_size > MAX_BYTES:
+            raise InputError(
+                f"path_or_text: {what} is {p.stat().st_size} bytes; at most {MAX_BYTES} are read",
+                "path_or_text",
+            )
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise InputError(f"path_or_text: {what} could not be read: {exc}", "path_or_text") from exc
+    else:
+        raise InputError(
+            f"path_or_text must be a file path or the SVG text, got {type(path_or_text).__name__}",
+            "path_or_text",
+        )
+    if len(data) > MAX_BYTES:
+        raise InputError(
+            f"path_or_text: {what} is {len(data)} long; at most {MAX_BYTES} are read", "path_or_text"
+        )
+    return data, what
+
+
+def _element(tag: str, attrs: dict[str, str], line: int) -> str:
+    """How to name an element in messages: "<circle id='c1'>" or "<circle> (line 3)"."""
+    ident = attrs.get("id")
+    return f"<{tag} id={ident!r}>" if ident else f"<{tag}> (line {line})"
+
+
+def _check_attributes(tag: str, attrs: dict[str, str], line: int, what: str) -> None:
+    """InputError naming the element and the attribute, or nothing.
+
+    Refused: a non-finite or absurd number, a length <= 0 that must be > 0
+    (< 0 that must be >= 0), a malformed transform.
+    """
+
+    def refuse(name: str, problem: str) -> None:
+        raise InputError(
+            f"path_or_text: {_element(tag, attrs, line)} in {what}: {name}={attrs[name]!r} {problem}",
+            "path_or_text",
+        )
+
+    for name, value in attrs.items():
+        if name.rsplit(":", 1)[-1] not in _GEOMETRY:
+            continue
+        if _NON_FINITE.search(value):
+            refuse(name, "is not a finite number")
+        for tok in _NUMBER.findall(value):
+            v = float(tok)
+            if not math.isfinite(v) or abs(v) > MAX_SVG_NUMBER:
+                refuse(name, f"holds {tok}, beyond ±{MAX_SVG_NUMBER:g} SVG units")
+    for names, strict in ((_POSITIVE.get(tag, ()), True), (_NON_NEGATIVE.get(tag, ()), False)):
+        for name in names:
+            length = attrs.get(name)
+            if length is None or length.strip() == "auto":
+                continue
+            m = _LENGTH.fullmatch(length)
+            if m is None:
+                refuse(name, "is not a length (a number with an optional unit)")
+            elif float(m.group(1)) < 0.0 or (strict and float(m.group(1)) == 0.0):
+                refuse(name, "must be > 0" if strict else "must be >= 0")
+    transform = attrs.get("transform")
+    if transform is not None:
+        rest = _TRANSFORM.sub("", transform)
+        if rest.strip(" \t\r\n,"):
+            refuse("transform", f"is not a list of transforms (cannot read {rest.strip()[:40]!r})")
+        for fn, args in _TRANSFORM.findall(transform):
+            n = len(_NUMBER.findall(args))
+            if n not in _TRANSFORM_ARGS[fn]:
+                counts = " or ".join(map(str, _TRANSFORM_ARGS[fn]))
+                refuse("transform", f"has {fn}() with {n} numbers, expected {counts}")
+
+
+def _prescan(data: bytes | str, what: str) -> None:
+    """A cheap XML pass (expat) before svgelements reads the document.
+
+    Refuses, as an InputError naming ``path_or_text``: text that is not XML, entity declarations
+    (``<!ENTITY ...>``: no entity expansion, internal or external, is ever read), elements nested
+    deeper than :data:`MAX_DEPTH` (svgelements would exhaust Python's stack), and geometry
+    attributes :func:`_check_attributes` refuses.
+    """
+    parser = xml.parsers.expat.ParserCreate()
+    depth = 0
+
+    def start(name: str, attrs: dict[str, str]) -> None:
+        nonlocal depth
+        depth += 1
+        tag = name.rsplit(":", 1)[-1]
+        if depth > MAX_DEPTH:
+            raise InputError(
+                f"path_or_text: {what} nests elements deeper than {MAX_DEPTH} levels "
+                f"(at {_element(tag, attrs, parser.CurrentLineNumber)})",
+                "path_or_text",
+            )
+        _check_attributes(tag, attrs, parser.CurrentLineNumber, what)
+
+    def end(name: str) -> None:
+        nonlocal depth
+        depth -= 1
+
+    def entity(name: str, *args: Any) -> None:
+        raise InputError(
+            f"path_or_text: {what} declares the XML entity {name!r}; documents with <!ENTITY> "
+            "declarations are not read",
+            "path_or_text",
+        )
+
+    def external(*args: Any) -> int:
+        raise InputError(f"path_or_text: {what} refers to an external entity; not read", "path_or_text")
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.EntityDeclHandler = entity
+    parser.ExternalEntityRefHandler = external
+    try:
+        parser.Parse(data, True)
+    except xml.parsers.expat.ExpatError as exc:
+        raise InputError(f"path_or_text: {what} is not valid SVG/XML: {exc}", "path_or_text") from exc
 
 
 def read_svg(path_or_text: Any) -> list[Subpath]:
     """Every subpath of every path and shape of the document, in document order.
 
+    The document is first checked by :func:`_prescan` (XML, no entities, nesting depth, finite and
+    bounded geometry, positive radii and sizes); whatever svgelements still cannot read (a
+    malformed attribute it trips on) is an InputError naming ``path_or_text``, never its own error.
+
     Raises:
         OptionalDependencyError: svgelements is not installed.
-        InputError: the file is missing or not XML, or it holds no path or shape.
+        InputError: the file is missing or not XML, or it holds no path or shape, or what
+            :func:`_prescan` refuses.
     """
     try:
         import svgelements as se
     except ImportError as exc:
         raise OptionalDependencyError("svgelements", "contour", "Contour.from_svg") from exc
-    src, what = _source(path_or_text)
+    data, what = _source(path_or_text)
+    _prescan(data, what)
+    out: list[Subpath] = []
     try:
-        doc = se.SVG.parse(src, reify=True)
+        stream = io.BytesIO(data) if isinstance(data, bytes) else io.StringIO(data)
+        doc = se.SVG.parse(stream, reify=True)
+        for i, el in enumerate(doc.elements()):
+            if not isinstance(el, se.Shape):
+                continue
+            tag = el.values.get("tag") or type(el).__name__.lower()
+            name = f"<{tag} id={el.id!r}>" if el.id else f"<{tag}> (element {i} in document order)"
+            path = se.Path(el)
+            path.reify()
+            for sub in path.as_subpaths():
+                s = _subpath(se, list(sub), name, what)
+                if s is not None:
+                    out.append(s)
+    except InputError:
+        raise
     except ET.ParseError as exc:
         raise InputError(f"path_or_text: {what} is not valid SVG/XML: {exc}", "path_or_text") from exc
-    out: list[Subpath] = []
-    for el in doc.elements():
-        if not isinstance(el, se.Shape):
-            continue
-        path = se.Path(el)
-        path.reify()
-        for sub in path.as_subpaths():
-            s = _subpath(se, list(sub))
-            if s is not None:
-                out.append(s)
+    except (
+        ArithmeticError,
+        IndexError,
+        KeyError,
+        TypeError,
+        ValueError,
+        AttributeError,
+        RecursionError,
+    ) as exc:
+        raise InputError(
+            f"path_or_text: svgelements could not read {what} ({type(exc).__name__}: {exc})", "path_or_text"
+        ) from exc
     if not out:
         raise InputError(f"path_or_text: {what} contains no path or shape with a length", "path_or_text")
     return out
 
 
-def _subpath(se: Any, segments: list[Any]) -> Subpath | None:
+def _subpath(se: Any, segments: list[Any], element: str, what: str) -> Subpath | None:
+    """One subpath's pieces (None if it has no length); InputError if its coordinates are not finite."""
     pieces: list[list[tuple[float, float]]] = []
     is_line: list[bool] = []
     closed = False
@@ -140,13 +314,26 @@ def _subpath(se: Any, segments: list[Any]) -> Subpath | None:
     if not pieces:
         return None
     B = np.array(pieces, dtype=float)
-    keep = np.linalg.norm(B.max(axis=1) - B.min(axis=1), axis=1) > 1e-12 * max(1.0, float(np.abs(B).max()))
-    B, flags = B[keep], np.array(is_line)[keep]
-    if len(B) == 0:
+    if not np.all(np.isfinite(B)) or float(np.max(np.abs(B))) > 1e150:
+        raise InputError(
+            f"path_or_text: {element} in {what} has non-finite or overflowing coordinates after its "
+            "transforms",
+            "path_or_text",
+        )
+    # Negligible pieces (rounding, a zero-length segment) are dropped, relative to the subpath's size and
+    # coordinates (no absolute floor in SVG units); the next piece starts where the last one kept ends.
+    size = float(np.max(B.max(axis=(0, 1)) - B.min(axis=(0, 1))))
+    keep = np.linalg.norm(B.max(axis=1) - B.min(axis=1), axis=1) > 1e-12 * max(size, float(np.abs(B).max()))
+    if not np.any(keep):
         return None
+    for k in np.flatnonzero(~keep[1:] & keep[:-1]).tolist():  # k kept, k + 1 dropped: reconnect
+        j = k + 1 + int(np.argmax(keep[k + 1 :])) if np.any(keep[k + 1 :]) else None
+        if j is not None:
+            B[j, :2] += B[k, 3] - B[j, 0]
+    B, flags = B[keep], np.array(is_line)[keep]
     size = float(np.max(B.max(axis=(0, 1)) - B.min(axis=(0, 1))))
     closed = closed or bool(np.linalg.norm(B[-1, 3] - B[0, 0]) <= 1e-9 * size)
-    return Subpath(beziers=B, is_line=flags, closed=closed)
+    return Subpath(beziers=B, is_line=flags, closed=closed, element=element)
 
 
 def chain(
@@ -157,11 +344,13 @@ def chain(
     closed: bool | None,
     corner_radius: float,
     smoothing: float,
-) -> tuple[FloatArray, bool]:
-    """The Bézier chain [m] of one subpath and whether it is a loop, for :meth:`Contour.from_svg`.
+) -> tuple[FloatArray, bool, str]:
+    """The Bézier chain [m] of one subpath, whether it is a loop, and how to name it in messages.
 
     Picks the subpath, scales it (y turned up), closes it if asked, centres it,
     rounds its corners and smooths it, as the keywords of ``from_svg`` say.
+    The scaled coordinates must be finite and within ±MAX_COORDINATE metres
+    (:data:`vfc_pin.fields._contour_inputs.MAX_COORDINATE`); the message names the element.
     """
     if subpath is None:
         if len(subs) > 1:
@@ -169,12 +358,15 @@ def chain(
                 f"the SVG has {len(subs)} subpaths: choose one with subpath=0 ... {len(subs) - 1}",
                 "subpath",
             )
-        sub = subs[0]
+        index = 0
     else:
-        if not 0 <= int(subpath) < len(subs):
-            raise InputError(f"subpath must be in 0 ... {len(subs) - 1}, got {subpath}", "subpath")
-        sub = subs[int(subpath)]
+        index = integer(subpath, "subpath", 0, f" (the SVG has {len(subs)} subpaths)")
+        if index >= len(subs):
+            raise InputError(f"subpath must be in 0 ... {len(subs) - 1}, got {subpath!r}", "subpath")
+    sub = subs[index]
+    label = f"path_or_text ({sub.element}" + (f", subpath {index})" if len(subs) > 1 else ")")
     B = sub.beziers * np.array([scale, -scale])
+    _inputs.bounded(B, f"{label} scaled by scale = {scale:g}", "path_or_text")
     is_line = sub.is_line
     loop = sub.closed if closed is None else bool(closed)
     if loop and not sub.closed:  # close it with a straight side, as Z would
@@ -206,4 +398,5 @@ def chain(
         n = max(16, min(5000, int(L / 1e-3)))
         s = np.linspace(0.0, L, n, endpoint=not loop)
         B = _spline.through_points(tr.evaluate(s), loop, sm)
-    return B, loop
+        label = f"{label} (smoothed with smoothing = {sm:g} m)"
+    return B, loop, label

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, positive_scalar, vector
+from .._checks import FloatArray, flag, positive_scalar, vector
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _contour_inputs as _inputs
 from . import _spline
@@ -120,10 +120,11 @@ class Contour(TaskField):
         name: str | None = None,
     ) -> None:
         """Check the pieces and constants, build the arc-length spline, its tube and the speed profile."""
-        B = _inputs.check_beziers(beziers, bool(closed))
-        if reverse:
+        closed = flag(closed, "closed")
+        B = _inputs.check_beziers(beziers, closed)
+        if flag(reverse, "reverse"):
             B = np.ascontiguousarray(B[::-1, ::-1])
-        self.closed = bool(closed)
+        self.closed = closed
         self.dim = int(B.shape[2])
         self.k0 = positive_scalar(k0, "k0", "m/s")
         self.gain = positive_scalar(gain, "gain", "1/s")
@@ -150,11 +151,11 @@ class Contour(TaskField):
         self.tube = _spline.tube_radius(self.track)
         size = float(np.max(np.ptp(self.track.nodes, axis=0)))
         if self.tube < 1e-6 * size:
+            what, arg = _inputs.blamed()
             raise InputError(
-                f"the contour's tube is only {self.tube:.3g} m for a contour {size:.3g} m across: "
-                "it has a cusp "
-                "or comes back onto itself",
-                "points",
+                f"{what}: the contour's tube is only {self.tube:.3g} m for a contour {size:.3g} m across: "
+                "it has a cusp or comes back onto itself",
+                arg,
             )
         self.beziers = B
         self._set_speed(speed)
@@ -203,7 +204,8 @@ class Contour(TaskField):
                 path that crosses itself, a corner radius that does not fit,
                 bad speed or constants.
         """
-        P = _inputs.check_points(points, bool(closed), plane is not None)
+        closed = flag(closed, "closed")
+        P = _inputs.check_points(points, closed, plane is not None)
         R = positive_scalar(corner_radius, "corner_radius", "m", allow_zero=True)
         sm = positive_scalar(smoothing, "smoothing", "m", allow_zero=True)
         if R > 0.0 and sm > 0.0:
@@ -214,10 +216,13 @@ class Contour(TaskField):
             )
         if R > 0.0:
             B = _spline.lines(np.vstack([P, P[:1]]) if closed else P)
-            B = _spline.round_corners(B, np.ones(len(B), dtype=bool), bool(closed), R)
+            B = _spline.round_corners(B, np.ones(len(B), dtype=bool), closed, R)
+            label = f"points (with corner_radius = {R:g} m)"
         else:
-            B = _spline.through_points(P, bool(closed), sm)
-        return cls(_inputs.place(B, plane), bool(closed), speed=speed, **kw)
+            B = _spline.through_points(P, closed, sm)
+            label = f"points (smoothed with smoothing = {sm:g} m)" if sm > 0.0 else "points"
+        with _inputs.source("points", label):
+            return cls(_inputs.place(B, plane), closed, speed=speed, **kw)
 
     @classmethod
     def from_svg(
@@ -267,8 +272,11 @@ class Contour(TaskField):
         from ._svg import chain, read_svg
 
         scale = positive_scalar(scale, "scale", "m per SVG unit")
-        B, loop = chain(read_svg(path_or_text), subpath, scale, center, closed, corner_radius, smoothing)
-        return cls(_inputs.place(B, plane), loop, speed=speed, **kw)
+        closed = None if closed is None else flag(closed, "closed")
+        subs = read_svg(path_or_text)
+        B, loop, label = chain(subs, subpath, scale, center, closed, corner_radius, smoothing)
+        with _inputs.source("path_or_text", label):
+            return cls(_inputs.place(B, plane), loop, speed=speed, **kw)
 
     # ------------------------------------------------------------ construction helpers
     def _set_speed(self, speed: Speed) -> None:
