@@ -19,6 +19,8 @@ from . import _spline
 #: Newton's last correction below this [m] is applied by re-evaluating the cubic (then exact to rounding)
 _NEWTON_TOL = 1e-8
 _NEWTON_ITERS = 12
+#: |y| [m] beyond which the squared distance to a contour (coordinates <= 1e6 m) could overflow
+_FAR = 1e150
 
 
 class ClosestPoint:
@@ -156,10 +158,16 @@ class ClosestPoint:
 
         Raises:
             NonFiniteError: y contains NaN or infinity.
-            InputError: y is so far away that its squared distance to the curve overflows.
+            InputError: a coordinate of y beyond ±1e150 m (its squared distance would overflow).
         """
         if not (math.isfinite(y0) and math.isfinite(y1) and math.isfinite(y2)):
             raise NonFiniteError(f"y contains NaN or infinity: {[y0, y1, y2][: self.dim]}", "y")
+        if max(abs(y0), abs(y1), abs(y2)) > _FAR:
+            raise InputError(
+                f"y = {[y0, y1, y2][: self.dim]} [m] is too far from the contour (beyond {_FAR:g} m its "
+                "squared distance overflows)",
+                "y",
+            )
         j0 = max(0, math.ceil((lo - self.lo) * self.ih - 1e-9))
         j1 = min(self.M, math.floor((hi - self.lo) * self.ih + 1e-9))
         N = self.nodes3[j0 : j1 + 1]
@@ -170,12 +178,6 @@ class ClosestPoint:
         wrap = self.closed and j0 == 0 and j1 == self.M
         left = np.roll(d2, 1) if wrap else np.r_[np.inf, d2[:-1]]
         right = np.roll(d2, -1) if wrap else np.r_[d2[1:], np.inf]
-        if not math.isfinite(float(d2.min())):
-            raise InputError(
-                f"y = {[y0, y1, y2][: self.dim]} [m] is too far from the contour: its squared distance "
-                "overflows",
-                "y",
-            )
         reach = (math.sqrt(float(d2.min())) + self.h) ** 2
         best: tuple[float, ...] | None = None
         for j in np.flatnonzero((d2 <= left) & (d2 <= right) & (d2 <= reach)).tolist():
