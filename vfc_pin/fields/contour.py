@@ -267,7 +267,11 @@ class Contour(TaskField):
         Raises:
             OptionalDependencyError: svgelements is missing (``pip install 'vfc_pin[contour]'``).
             InputError: no such file, not SVG, no path in it, several subpaths
-                and no ``subpath``, corners without ``corner_radius``, bad scale.
+                and no ``subpath``, corners without ``corner_radius``, bad scale;
+                ``<!ENTITY>`` declarations, elements nested deeper than
+                ``vfc_pin.fields._svg.MAX_DEPTH``, radii or sizes <= 0, non-finite or
+                overflowing numbers or malformed transforms (the element and attribute
+                named), scaled coordinates beyond ±1e6 m, what svgelements cannot read.
         """
         from ._svg import chain, read_svg
 
