@@ -13,11 +13,14 @@ import math
 
 import numpy as np
 
+from ..exceptions import InputError, NonFiniteError, VfcError
 from . import _spline
 
 #: Newton's last correction below this [m] is applied by re-evaluating the cubic (then exact to rounding)
 _NEWTON_TOL = 1e-8
 _NEWTON_ITERS = 12
+#: |y| [m] beyond which the squared distance to a contour (coordinates <= 1e6 m) could overflow
+_FAR = 1e150
 
 
 class ClosestPoint:
@@ -40,6 +43,7 @@ class ClosestPoint:
         """Flatten the pieces of p(u) and c(u) into rows of floats (the hot path reads them unboxed)."""
         tr = track
         dim = int(tr.nodes.shape[1])
+        self.dim = dim
         self.closed = bool(closed)
         C = tr.coef
         if dim == 2:
@@ -150,7 +154,20 @@ class ClosestPoint:
         return None
 
     def search(self, y0: float, y1: float, y2: float, lo: float, hi: float) -> tuple[float, ...]:
-        """The closest point by a search over the nodes in [lo, hi], refined by Newton (or golden section)."""
+        """The closest point by a search over the nodes in [lo, hi], refined by Newton (or golden section).
+
+        Raises:
+            NonFiniteError: y contains NaN or infinity.
+            InputError: a coordinate of y beyond ±1e150 m (its squared distance would overflow).
+        """
+        if not (math.isfinite(y0) and math.isfinite(y1) and math.isfinite(y2)):
+            raise NonFiniteError(f"y contains NaN or infinity: {[y0, y1, y2][: self.dim]}", "y")
+        if max(abs(y0), abs(y1), abs(y2)) > _FAR:
+            raise InputError(
+                f"y = {[y0, y1, y2][: self.dim]} [m] is too far from the contour (beyond {_FAR:g} m its "
+                "squared distance overflows)",
+                "y",
+            )
         j0 = max(0, math.ceil((lo - self.lo) * self.ih - 1e-9))
         j1 = min(self.M, math.floor((hi - self.lo) * self.ih + 1e-9))
         N = self.nodes3[j0 : j1 + 1]
@@ -170,7 +187,8 @@ class ClosestPoint:
                 f = self.golden(max(lo, u0 - self.h), min(hi, u0 + self.h), y0, y1, y2, lo, hi)
             if best is None or f[13] < best[13]:
                 best = f
-        assert best is not None  # the nearest node is a local minimum
+        if best is None:  # unreachable: d2 is finite, so its smallest entry is a local minimum
+            raise VfcError(f"Contour: no closest point found for y = {[y0, y1, y2][: self.dim]}")
         return best
 
     def golden(
@@ -179,10 +197,15 @@ class ClosestPoint:
         """The foot minimising the distance on [a, b], by golden section (for degenerate spots)."""
 
         def d2(u: float) -> float:
-            f = self.at(u, y0, y1, y2, True)
-            assert f is not None  # held: never None
-            return f[13]
+            return self.held(u, y0, y1, y2)[13]
 
         u = _spline.golden_min(d2, a, b)
         f = self.at(u, y0, y1, y2, False) if self.closed or lo < u < hi else None
-        return f if f is not None else self.at(u, y0, y1, y2, True)  # type: ignore[return-value]
+        return f if f is not None else self.held(u, y0, y1, y2)
+
+    def held(self, u: float, y0: float, y1: float, y2: float) -> tuple[float, ...]:
+        """:meth:`at` u with s* held there (e = 0): always a foot."""
+        f = self.at(u, y0, y1, y2, True)
+        if f is None:  # unreachable: at() returns None only for e < 0, and held sets e = 0
+            raise VfcError(f"Contour: no foot at u = {u!r}")
+        return f
