@@ -74,3 +74,140 @@ def task_to_joint(J, Jd, nu, Dnu, v, tn, bn, lam, sigma_min, singular_damping):
         singular = False
     theta, beta = damped_level(J, Jd, nu - J @ tn, dnu - Jd @ tn - J @ bn, tn, bn, lam)
     return theta, beta, singular
+
+
+# ------------------------------------------------------------------------------------------ the plant
+from collections.abc import Callable  # noqa: E402
+from functools import partial  # noqa: E402
+
+import pinocchio as pin  # noqa: E402
+
+from vfc_pin._checks import FloatArray  # noqa: E402
+from vfc_pin.simulate.stick_slip import break_away, etd_weights, locate_stop, locker  # noqa: E402
+
+
+def coulomb_advancer(plant):
+    """The stick-slip plant's advancer written with NumPy: the oracle of ``stick_slip.coulomb_advancer``.
+
+    Without Coulomb friction (none, or viscous only) it is plain RK4, or
+    ETDRK4 where the viscous rates make that cheaper; q ⊕ dq on a manifold.
+    """
+    model, data, aba, rnea = plant.model, plant.data, pin.aba, pin.rnea
+    Fv, Fc, Ts, n, nv, count = plant.Fv, plant.Fc, plant.Ts, plant.n_fixed, plant.nv, np.count_nonzero
+    viscous, coulomb, etd = plant.has_viscous, plant.has_coulomb, plant.exponential
+    h = h_step = Ts / n
+    d0, W_h = plant.d0, plant.etd
+    plus = (lambda q, dq: q + dq) if plant.vector_space else (lambda q, dq: pin.integrate(model, q, dq))
+    cmask = Fc > 0.0
+    cap = 16 + 4 * nv
+    lk, lkd = plant.locked_copy() if coulomb else (model, data)
+    exact = plant.exact_lock
+    hold = locker(plant, lk, h_step)
+
+    def stage_fn(te: FloatArray, free: FloatArray | None) -> Callable[[FloatArray, FloatArray], FloatArray]:
+        """q̈(q, v) in one mode: te = τ − F_c s, the stuck joints (free = 0) locked."""
+        if free is not None and exact:  # the locked copy gives q̈ = 0 there itself
+            if viscous:
+                return lambda q, v: aba(lk, lkd, q, v, te - Fv * v)
+            return lambda q, v: aba(lk, lkd, q, v, te)
+        if free is None:
+            if viscous:
+                return lambda q, v: aba(model, data, q, v, te - Fv * v)
+            return lambda q, v: aba(model, data, q, v, te)
+        if viscous:
+            return lambda q, v: aba(lk, lkd, q, v, te - Fv * v) * free
+        return lambda q, v: aba(lk, lkd, q, v, te) * free
+
+    def decide(
+        q: FloatArray, v: FloatArray, tau: FloatArray
+    ) -> tuple[Callable[[FloatArray, FloatArray], FloatArray], FloatArray, FloatArray, bool, bool]:
+        """The mode at a step's start: (stage function, its q̈ at (q, v), F_c s, all stuck, ETDRK4)."""
+        fc = Fc * np.sign(v)  # 0 at zero speed and on joints without Coulomb friction
+        zero = None if count(v) == nv else (v == 0.0) & cmask  # (count_nonzero: the cheapest test)
+        if zero is None or not count(zero):
+            acc = stage_fn(tau - fc, None)
+            return acc, acc(q, v), fc, False, etd
+        te = tau - fc
+        free, limit, still, exp = hold(zero)  # first guess: every joint at rest sticks
+        acc = stage_fn(te, free)
+        a = acc(q, v)
+        lam = te - rnea(model, data, q, v, a)  # the holding torques on Z (where F_v v = 0)
+        if not count(np.abs(lam) > limit):
+            return acc, a, fc, still, exp
+        # Some joint at rest cannot be held: the mode problem at the acceleration level.
+        stuck = break_away(plant, q, v, te, fc, zero)
+        te = tau - fc
+        if not stuck.any():
+            acc = stage_fn(te, None)
+            return acc, acc(q, v), fc, False, etd
+        free, _, _, exp = hold(stuck)
+        acc = stage_fn(te, free)
+        return acc, acc(q, v), fc, False, exp
+
+    def rk4(
+        acc: Callable[[FloatArray, FloatArray], FloatArray],
+        q: FloatArray,
+        v: FloatArray,
+        a1: FloatArray,
+        h: float,
+        exp: bool,
+    ) -> tuple[FloatArray, FloatArray]:
+        """One RK4 step of length h from (q, v) with q̈(q, v) = a1; ETDRK4 (see etd_weights) if ``exp``."""
+        hh, h6 = 0.5 * h, h / 6.0
+        if not exp:
+            v2 = v + hh * a1
+            a2 = acc(plus(q, hh * v), v2)
+            v3 = v + hh * a2
+            a3 = acc(plus(q, hh * v2), v3)
+            v4 = v + h * a3
+            a4 = acc(plus(q, h * v3), v4)
+            return plus(q, h6 * (v + v4 + 2.0 * (v2 + v3))), v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
+        W = W_h if h == h_step else etd_weights(d0, h)
+        assert W is not None
+        e2, A, B, e, Q, qw1, qw2, qw4, vw1, vw2, vw4 = W
+        n1 = a1 + d0 * v  # the rest of q̈ once −d0 v is taken out
+        Av, ev = A * v, e2 * v
+        qa, va = plus(q, Av + B * n1), ev + A * n1
+        na = acc(qa, va) + d0 * va
+        qb, vb = plus(q, Av + B * na), ev + A * na
+        nb = acc(qb, vb) + d0 * vb
+        m = 2.0 * nb - n1
+        qc, vc = plus(qa, A * va + B * m), e2 * va + A * m
+        nc = acc(qc, vc) + d0 * vc
+        s = na + nb
+        return plus(q, Q * v + (qw1 * n1 + qw2 * s + qw4 * nc)), e * v + (vw1 * n1 + vw2 * s + vw4 * nc)
+
+    def advance(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
+        if not coulomb:
+            acc = stage_fn(tau, None)
+            for _ in range(n):
+                q, v = rk4(acc, q, v, acc(q, v), h, etd)
+            return q, v, n
+        steps = events = 0
+        for _ in range(n):
+            left = h
+            while True:
+                acc, a1, fc, still, exp = decide(q, v, tau)
+                if still:  # every joint stuck: nothing moves until τ changes
+                    plant.events += events
+                    return q, v, steps
+                q1, v1 = rk4(acc, q, v, a1, left, exp)
+                steps += 1
+                stop = v1 * fc < 0.0
+                if not count(stop):
+                    q, v = q1, v1
+                    break
+                events += 1
+                if events > cap or np.any(stop & (v == 0.0)):  # fallback: stop at the step's end
+                    v1 = np.where(stop, 0.0, v1)
+                    q, v = q1, v1
+                    break
+                t, q, v, k = locate_stop(partial(rk4, acc, q, v, a1, exp=exp), v, fc, left, v1, q1)
+                steps += k
+                left -= t
+                if left <= 0.0:
+                    break
+        plant.events += events
+        return q, v, steps
+
+    return advance

@@ -11,10 +11,10 @@ from vfc_pin.control import PIVFC, InverseDynamicsVFC, RobustVFC
 from vfc_pin.exceptions import InputError, NonFiniteError
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 from vfc_pin.simulate import fastn
-from vfc_pin.simulate.fastn._plant import fused_advancer
 from vfc_pin.simulate.plant import Plant
 from vfc_pin.simulate.sensors import Sensors
 
+from .. import oracles
 from .test_engines import _assert_close
 
 UR5_Q0 = np.array([0.3, -1.2, 1.5, -1.9, -1.57, 0.4])
@@ -54,20 +54,36 @@ PLANTS = {
     "ur5_viscous_only": (lambda ur5: ur5.with_friction(viscous=UR_VISCOUS, coulomb=0.0), UR5_Q0, 0.002),
     "paper": (lambda ur5: vfc.paper_arm(), np.deg2rad(paper.Q0_DEG), 0.0025),
     "ur5_none": (lambda ur5: ur5, UR5_Q0, 0.002),  # friction=False: plain RK4
+    # continuous joints (nq = 4 != nv = 2): the positions move on the manifold, q ⊕ dq
+    "paper_continuous": (lambda ur5: continuous_paper_arm(), None, 0.0025),
+    "paper_continuous_stiff": (
+        lambda ur5: continuous_paper_arm().with_friction(viscous=(2.288, 30.0)),
+        None,
+        0.0025,
+    ),  # (ETDRK4 on the manifold)
 }
+
+
+def continuous_paper_arm():
+    """The paper's arm with both joints continuous (no limits): nq = 4 (cos, sin per joint), nv = 2."""
+    xml = vfc.robot.bundled_urdf_path().read_text().replace('type="revolute"', 'type="continuous"')
+    return vfc.Robot.from_urdf(xml, ee_frame="tip", task_axes="xz")
 
 
 @pytest.mark.parametrize("case", sorted(PLANTS))
 @pytest.mark.parametrize("substeps", [None, 3])
-def test_fused_plant_gives_the_reference_bits(case, substeps, ur5) -> None:
-    """Sample by sample from the reference's own states: the same q, v, steps and events, bit for bit."""
+def test_the_plants_compiled_stages_give_the_oracles_bits(case, substeps, ur5) -> None:
+    """Sample by sample against the NumPy oracle (tests/oracles.py): same q, v, steps, events, bit for bit."""
     make, q0, Ts = PLANTS[case]
     robot = make(ur5)
+    if q0 is None:
+        q0 = robot.configuration(np.deg2rad(paper.Q0_DEG))
+        assert robot.nq == 4 and robot.nv == 2
     friction = case != "ur5_none"
     ref, fus = Plant(robot, friction, 0.02), Plant(robot, friction, 0.02)
     ref.plan(Ts, substeps)
     fus.plan(Ts, substeps)
-    advance_ref, advance_fus = ref.advancer(), fused_advancer(fus)
+    advance_ref, advance_fus = oracles.coulomb_advancer(ref), fus.advancer()
     q, v = q0.copy(), np.zeros(robot.nv)
     stuck = broke = 0
     for tau in _torques(robot, q0, Ts, 300, 1.5):
@@ -417,3 +433,31 @@ def test_the_papers_table_on_fastn_is_the_one_on_the_reference_loop() -> None:
                 np.testing.assert_allclose(va, rb[key], rtol=1e-3, err_msg=key)
             else:
                 assert va == rb[key], key
+
+
+@pytest.mark.parametrize("name", ["robust", "pi", "exact"])
+def test_fastn_runs_an_arm_with_continuous_joints_as_the_reference(name) -> None:
+    """nq = 4 != nv = 2: the compiled loop runs it (it once fell back to the reference loop), to 1e-8 rad."""
+    arm = continuous_paper_arm()
+    jf = task_to_joint(PaperCircle(), arm)
+    lim = arm.torque_limits
+    make = {
+        "robust": lambda: RobustVFC(jf, Mbar=np.diag([3.0, 0.2]), torque_limits=lim),
+        "pi": lambda: PIVFC(jf, Mbar=np.diag([3.0, 0.2]), torque_limits=lim),
+        "exact": lambda: InverseDynamicsVFC(jf, arm, sample_time=0.0025, torque_limits=lim, friction=True),
+    }[name]
+    q0 = arm.configuration(np.deg2rad(paper.Q0_DEG))
+    (a, _), (b, _) = _both(arm, make, q0, duration=3.0, friction=True, torque_limits=True)
+    assert a.info["engine"] == "fastn" and a.q.shape[1] == 4
+    _assert_close(a, b)
+    # the same arm with revolute joints: the same motion (cos, sin coordinates, the same dynamics)
+    rev = vfc.paper_arm()
+    jr = task_to_joint(PaperCircle(), rev)
+    ctrl = {
+        "robust": lambda: RobustVFC(jr, Mbar=np.diag([3.0, 0.2]), torque_limits=lim),
+        "pi": lambda: PIVFC(jr, Mbar=np.diag([3.0, 0.2]), torque_limits=lim),
+        "exact": lambda: InverseDynamicsVFC(jr, rev, sample_time=0.0025, torque_limits=lim, friction=True),
+    }[name]()
+    c = vfc.simulate(rev, ctrl, np.deg2rad(paper.Q0_DEG), duration=3.0, friction=True, torque_limits=True)
+    np.testing.assert_allclose(a.task_position, c.task_position, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(a.v, c.v, rtol=0, atol=1e-6)

@@ -155,7 +155,7 @@ class Plant:
         self.has_coulomb = bool(on and np.any(self.Fc))
         self.vector_space = robot.nq == robot.nv
         self.events = 0
-        self._decide: Callable[..., Any] | None = None  # the last coulomb advancer's mode decision
+        self._acceleration: Callable[..., Any] | None = None  # the last coulomb advancer's mode q̈
         # Worst cases over sampled configurations (only what the friction needs).
         self.minv_diag, self.d0 = np.zeros(nv), np.zeros(nv)
         self.lam_viscous_max = self.lam_rest_max = 0.0
@@ -292,10 +292,10 @@ class Plant:
             )
         if not self.has_coulomb:
             return np.array(pin.aba(self.model, self.data, q, v, tau - self.Fv * v))
-        if self._decide is None:
+        if self._acceleration is None:
             self._coulomb_advancer()
-        assert self._decide is not None
-        return np.array(self._decide(q, v, tau)[1])
+        assert self._acceleration is not None
+        return np.array(self._acceleration(q, v, tau))
 
     # ------------------------------------------------------------------ integration
     def advancer(self) -> Advance:

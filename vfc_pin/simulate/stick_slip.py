@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from functools import partial
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -234,129 +234,167 @@ def locker(plant: Plant, lk: pin.Model, h_step: float) -> Callable[[NDArray[np.b
 def coulomb_advancer(plant: Plant) -> Advance:
     """The plant's advancer with stick and slip, event by event (see :class:`~vfc_pin.simulate.plant.Plant`).
 
-    Without Coulomb friction (none, or viscous only) it is plain RK4, or
-    ETDRK4 where the viscous rates make that cheaper. Binds everything the
-    stages need once (the hot path of the simulator) and sets
-    ``plant._decide``, the mode decision that ``Plant.acceleration`` uses.
+    The one body of the plant's integration, for every engine: the mode
+    decided at each step's start, RK4 (or ETDRK4 where the viscous rates are
+    stiff) in a mode, the instant a sliding joint stops found by
+    :func:`locate_stop`, the mode problem at rest by :func:`break_away`, an
+    event cap with a fallback. Pinocchio's ABA and RNEA are called here; the
+    arithmetic between them is the compiled stages of :mod:`._stages`, on one
+    preallocated buffer. Without Coulomb friction (none, or viscous only) it
+    is plain RK4 or ETDRK4. On a configuration manifold (nq != nv) the
+    positions are updated as q ⊕ dq (``pinocchio.integrate``). Binds
+    everything once (the hot path of the simulator) and sets
+    ``plant._acceleration``, the mode's q̈ that ``Plant.acceleration`` reports.
     """
-    model, data, aba, rnea = plant.model, plant.data, pin.aba, pin.rnea
-    Fv, Fc, Ts, n, nv, count = plant.Fv, plant.Fc, plant.Ts, plant.n_fixed, plant.nv, np.count_nonzero
+    from . import _stages as kn
+
+    model, data, aba, rnea, integrate = plant.model, plant.data, pin.aba, pin.rnea, pin.integrate
+    Fv, Fc, Ts, n, nv = plant.Fv, plant.Fc, plant.Ts, plant.n_fixed, plant.nv
     viscous, coulomb, etd = plant.has_viscous, plant.has_coulomb, plant.exponential
-    h = h_step = Ts / n
-    d0, W_h = plant.d0, plant.etd
-    plus = plant._plus()
+    vs = plant.vector_space
+    h_step = Ts / n
+    d0 = plant.d0
+    W_h = np.array(plant.etd) if etd else np.zeros((11, nv))
     cmask = Fc > 0.0
     cap = 16 + 4 * nv
     lk, lkd = plant.locked_copy() if coulomb else (model, data)
     exact = plant.exact_lock
     hold = locker(plant, lk, h_step)
+    B = np.zeros((kn.ROWS, nv))
+    B[kn.FV], B[kn.FCOUL], B[kn.D0], B[kn.CMASK] = Fv, Fc, d0, cmask
+    Bv, vs_, ts, dq = B[kn.V], B[kn.VS], B[kn.TS], B[kn.DQ]
+    load, decide_k, rk4_stage, etd_stage, commit = kn.load, kn.decide, kn.rk4_stage, kn.etd_stage, kn.commit
+    # the positions: rows of B on a vector space, else the driver's arrays (q, its stage, q_a, the step's end)
+    P: dict[str, FloatArray] = {"q": B[kn.Q], "qs": B[kn.QS], "qn": B[kn.QN]}
 
-    def stage_fn(te: FloatArray, free: FloatArray | None) -> Callable[[FloatArray, FloatArray], FloatArray]:
-        """q̈(q, v) in one mode: te = τ − F_c s, the stuck joints (free = 0) locked."""
-        if free is not None and exact:  # the locked copy gives q̈ = 0 there itself
-            if viscous:
-                return lambda q, v: aba(lk, lkd, q, v, te - Fv * v)
-            return lambda q, v: aba(lk, lkd, q, v, te)
-        if free is None:
-            if viscous:
-                return lambda q, v: aba(model, data, q, v, te - Fv * v)
-            return lambda q, v: aba(model, data, q, v, te)
-        if viscous:
-            return lambda q, v: aba(lk, lkd, q, v, te - Fv * v) * free
-        return lambda q, v: aba(lk, lkd, q, v, te) * free
+    def stage_q(base: FloatArray) -> FloatArray:
+        """The stage's position: row QS, or base ⊕ DQ off a vector space."""
+        if vs:
+            return P["qs"]
+        P["qs"] = qs = integrate(model, base, dq)
+        return qs
 
-    def decide(
-        q: FloatArray, v: FloatArray, tau: FloatArray
-    ) -> tuple[Callable[[FloatArray, FloatArray], FloatArray], FloatArray, FloatArray, bool, bool]:
-        """The mode at a step's start: (stage function, its q̈ at (q, v), F_c s, all stuck, ETDRK4)."""
-        fc = Fc * np.sign(v)  # 0 at zero speed and on joints without Coulomb friction
-        zero = None if count(v) == nv else (v == 0.0) & cmask  # (count_nonzero: the cheapest test)
-        if zero is None or not count(zero):
-            acc = stage_fn(tau - fc, None)
-            return acc, acc(q, v), fc, False, etd
-        te = tau - fc
-        free, limit, still, exp = hold(zero)  # first guess: every joint at rest sticks
-        acc = stage_fn(te, free)
-        a = acc(q, v)
-        lam = te - rnea(model, data, q, v, a)  # the holding torques on Z (where F_v v = 0)
-        if not count(np.abs(lam) > limit):
-            return acc, a, fc, still, exp
+    def step(h: float, exp: bool, mdl: pin.Model, dat: pin.Data, a1: FloatArray) -> int:
+        """One step of length h from (q, B[V]) in the mode set in B; its end in (qn, VN); the stops."""
+        q = P["q"]
+        if exp:
+            W = W_h if h == h_step else np.array(etd_weights(d0, h))
+            etd_stage(B, a1, 0, W, vs)
+            qa = stage_q(q)
+            etd_stage(B, aba(mdl, dat, qa, vs_, ts), 1, W, vs)
+            etd_stage(B, aba(mdl, dat, stage_q(q), vs_, ts), 2, W, vs)
+            stops = int(etd_stage(B, aba(mdl, dat, stage_q(qa), vs_, ts), 3, W, vs))
+        else:
+            rk4_stage(B, a1, 0, h, vs)
+            rk4_stage(B, aba(mdl, dat, stage_q(q), vs_, ts), 1, h, vs)
+            rk4_stage(B, aba(mdl, dat, stage_q(q), vs_, ts), 2, h, vs)
+            stops = int(rk4_stage(B, aba(mdl, dat, stage_q(q), vs_, ts), 3, h, vs))
+        if not vs:
+            P["qn"] = integrate(model, q, dq)
+        return stops
+
+    def done() -> None:
+        """The step's end becomes the state."""
+        commit(B, vs)
+        if not vs:
+            P["q"] = P["qn"]
+
+    bits = 1 << np.arange(nv)
+    zeros: dict[int, np.ndarray] = {}  # the joints at rest, by decide's bit mask
+
+    def at_rest(key: int, tau: FloatArray) -> tuple[pin.Model, pin.Data, FloatArray, bool, bool]:
+        """The mode where the joints of ``key`` (F_c > 0) are at rest: stuck, unless the box QP says not."""
+        q = P["q"]
+        zero = zeros.get(key)
+        if zero is None:
+            zero = zeros[key] = (key & bits) != 0
+        free, limit, still, exp = hold(zero)  # (locks the copy only if the set changed)
+        B[kn.FREE] = free
+        a = aba(lk, lkd, q, Bv, ts)  # first guess: every joint at rest sticks
+        if not exact:
+            a = a * free
+        if kn.holds(B, rnea(model, data, q, Bv, a), limit):
+            return lk, lkd, a, still, exp
         # Some joint at rest cannot be held: the mode problem at the acceleration level.
-        stuck = break_away(plant, q, v, te, fc, zero)
+        v, fc = Bv.copy(), B[kn.FC].copy()
+        stuck = break_away(plant, q.copy(), v, B[kn.TE].copy(), fc, zero)
         te = tau - fc
+        B[kn.FC], B[kn.TE] = fc, te
+        B[kn.TS] = te - Fv * v if viscous else te
         if not stuck.any():
-            acc = stage_fn(te, None)
-            return acc, acc(q, v), fc, False, etd
+            B[kn.FREE] = 1.0
+            return model, data, aba(model, data, q, Bv, ts), False, etd
         free, _, _, exp = hold(stuck)
-        acc = stage_fn(te, free)
-        return acc, acc(q, v), fc, False, exp
+        B[kn.FREE] = free
+        return lk, lkd, aba(lk, lkd, q, Bv, ts), False, exp
 
-    plant._decide = decide
+    def mode(key: int, tau: FloatArray) -> tuple[pin.Model, pin.Data, FloatArray, bool, bool]:
+        """(model, data, q̈ at the step's start, all stuck, ETDRK4) of the mode ``decide`` found."""
+        if key:
+            return at_rest(key, tau)
+        return model, data, aba(model, data, P["q"], Bv, ts), False, etd
 
-    def rk4(
-        acc: Callable[[FloatArray, FloatArray], FloatArray],
-        q: FloatArray,
-        v: FloatArray,
-        a1: FloatArray,
-        h: float,
-        exp: bool,
-    ) -> tuple[FloatArray, FloatArray]:
-        """One RK4 step of length h from (q, v) with q̈(q, v) = a1; ETDRK4 (see etd_weights) if ``exp``."""
-        hh, h6 = 0.5 * h, h / 6.0
-        if not exp:
-            v2 = v + hh * a1
-            a2 = acc(plus(q, hh * v), v2)
-            v3 = v + hh * a2
-            a3 = acc(plus(q, hh * v2), v3)
-            v4 = v + h * a3
-            a4 = acc(plus(q, h * v3), v4)
-            return plus(q, h6 * (v + v4 + 2.0 * (v2 + v3))), v + h6 * (a1 + a4 + 2.0 * (a2 + a3))
-        W = W_h if h == h_step else etd_weights(d0, h)
-        assert W is not None
-        e2, A, B, e, Q, qw1, qw2, qw4, vw1, vw2, vw4 = W
-        n1 = a1 + d0 * v  # the rest of q̈ once −d0 v is taken out
-        Av, ev = A * v, e2 * v
-        qa, va = plus(q, Av + B * n1), ev + A * n1
-        na = acc(qa, va) + d0 * va
-        qb, vb = plus(q, Av + B * na), ev + A * na
-        nb = acc(qb, vb) + d0 * vb
-        m = 2.0 * nb - n1
-        qc, vc = plus(qa, A * va + B * m), e2 * va + A * m
-        nc = acc(qc, vc) + d0 * vc
-        s = na + nb
-        return plus(q, Q * v + (qw1 * n1 + qw2 * s + qw4 * nc)), e * v + (vw1 * n1 + vw2 * s + vw4 * nc)
+    def step_to(mdl: pin.Model, dat: pin.Data, a1: FloatArray, exp: bool, t: float) -> tuple[Any, Any]:
+        """The state after a step of length t from (q, B[V]) in the current mode (for ``locate_stop``)."""
+        step(t, exp, mdl, dat, a1)
+        return P["qn"].copy(), B[kn.VN].copy()
+
+    def start(q: FloatArray, v: FloatArray, tau: FloatArray) -> int:
+        status = load(B, q, v, tau, coulomb, vs)
+        if not vs:
+            P["q"] = q
+        return int(status)
+
+    def first_acceleration(q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
+        return np.array(mode(start(q, v, tau), tau)[2])
+
+    plant._acceleration = first_acceleration
 
     def advance(q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray, int]:
+        status = start(q, v, tau)
         if not coulomb:
-            acc = stage_fn(tau, None)
-            for _ in range(n):
-                q, v = rk4(acc, q, v, acc(q, v), h, etd)
-            return q, v, n
+            for i in range(n):
+                if i:
+                    decide_k(B, tau, False)
+                step(h_step, etd, model, data, aba(model, data, P["q"], Bv, ts))
+                done()
+            return P["q"].copy(), Bv.copy(), n
         steps = events = 0
+        first = True
         for _ in range(n):
-            left = h
+            left = h_step
             while True:
-                acc, a1, fc, still, exp = decide(q, v, tau)
+                if not first:
+                    status = decide_k(B, tau, True)
+                first = False
+                mdl, dat, a1, still, exp = mode(status, tau)
                 if still:  # every joint stuck: nothing moves until τ changes
                     plant.events += events
-                    return q, v, steps
-                q1, v1 = rk4(acc, q, v, a1, left, exp)
+                    return P["q"].copy(), Bv.copy(), steps
+                stops = step(left, exp, mdl, dat, a1)
                 steps += 1
-                stop = v1 * fc < 0.0
-                if not count(stop):
-                    q, v = q1, v1
+                if not stops:
+                    done()
                     break
                 events += 1
-                if events > cap or np.any(stop & (v == 0.0)):  # fallback: stop at the step's end
-                    v1 = np.where(stop, 0.0, v1)
-                    q, v = q1, v1
+                stop = B[kn.VN] * B[kn.FC] < 0.0
+                if events > cap or np.any(stop & (Bv == 0.0)):  # fallback: stop at the step's end
+                    B[kn.VN, stop] = 0.0
+                    done()
                     break
-                t, q, v, k = locate_stop(partial(rk4, acc, q, v, a1, exp=exp), v, fc, left, v1, q1)
+                to = partial(step_to, mdl, dat, a1, exp)
+                t, qt, B[kn.V], k = locate_stop(
+                    to, Bv.copy(), B[kn.FC].copy(), left, B[kn.VN].copy(), P["qn"].copy()
+                )
+                if vs:
+                    B[kn.Q] = qt
+                else:
+                    P["q"] = qt
                 steps += k
                 left -= t
                 if left <= 0.0:
                     break
         plant.events += events
-        return q, v, steps
+        return P["q"].copy(), Bv.copy(), steps
 
     return advance

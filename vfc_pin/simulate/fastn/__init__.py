@@ -1,14 +1,14 @@
-"""The ``"fastn"`` engine: the closed loop of the compiled laws, for any arm whose configuration is a vector.
+"""The ``"fastn"`` engine: the closed loop of the compiled laws, for any arm.
 
 Every law of the package has one body, compiled by numba
 (:mod:`vfc_pin._compiled`): the class's public method calls it, and so
-does this loop. What the loop adds is the absence of everything around the
-bodies that a reference sample pays for: the controller's input checks and
-attribute copies (the law runs on its :meth:`~vfc_pin.control.Controller.kernel`'s
-buffer, recorded with one copy per sample), and the plant's NumPy stages
-(``_plant.fused_advancer``, the stick-slip scheme of
-:mod:`~vfc_pin.simulate.stick_slip` with its stages fused between
-Pinocchio's ABA calls, giving the reference plant's bits).
+does this loop, and both engines integrate the plant with the same advancer
+(:func:`~vfc_pin.simulate.stick_slip.coulomb_advancer`, compiled stages
+between Pinocchio's calls). What this loop leaves out is everything around
+the controller's body that a reference sample pays for: the input checks and
+attribute copies of ``step`` (the law runs on its
+:meth:`~vfc_pin.control.Controller.kernel`'s buffer, recorded with one copy
+per sample).
 
 It runs what the public protocol allows, and nothing else:
 
@@ -53,8 +53,6 @@ def unsupported(
     """Why this engine cannot run the loop, or None if it can (the public protocol only; see the module)."""
     if disturbance is not None or actuator_lag is not None:
         return "a disturbance or an actuator lag runs on the reference loop only"
-    if plant.nq != plant.nv or not sensors.vector_space:
-        return "the plant's configuration is not a vector space (nq != nv: continuous or spherical joints)"
     if model.smooth:
         return "friction='smooth' (the tanh model, kept for validation) runs on the reference loop only"
     why = _numba_missing()
@@ -98,13 +96,12 @@ def run_fastn(
     when the user's code (a field) raises.
     """
     from ._loop import run_fastn as run
-    from ._plant import fused_advancer
 
     kernel: Kernel | None = controller.kernel()
     assert kernel is not None  # unsupported() checked
     try:
         return run(
-            kernel, fused_advancer(model), sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
+            kernel, model.advancer(), sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
         )
     finally:
         kernel.sync()

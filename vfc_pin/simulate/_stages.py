@@ -1,43 +1,45 @@
-"""The fastn engine's plant kernels (numba): the stick-slip plant's stages, fused between Pinocchio's calls.
+"""The plant's stages, compiled: the arithmetic of one RK4 or ETDRK4 step between Pinocchio's ABA calls.
 
-Each kernel mirrors, operation by operation and in the same order, the
-NumPy expressions of the reference plant it stands for (named in its
-docstring), so that they give the same bits. (The controllers' and the
-fields' laws are not here: the loop calls their one compiled body, through
-``Controller.kernel()``.) Kernels take preallocated float64 buffers and
-return only numbers: a numba call costs about 0.1 µs per array argument,
-and boxing a returned array more than the whole kernel.
+The one body of the plant's integration (:func:`~vfc_pin.simulate.stick_slip.coulomb_advancer`
+drives it, for every engine). A step's state and stages live in one
+preallocated buffer ``B`` of (nv,) rows; the kernels return only numbers.
+On a vector-space arm (nq = nv) the positions are rows of B too; on a
+configuration manifold (continuous joints, nq != nv) a stage writes its
+position increment into row DQ and the driver applies q ⊕ dq with
+``pinocchio.integrate``.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-# Rows of the plant's buffer B (each (nv,)): see _plant.py.
-Q, V, TE, FREE, QS, VS, TS, A1, X2, X3, X4, X5, QN, VN, FC, FV, FCOUL, D0, CMASK = range(19)
-ROWS = 19
+from .._compiled import law
+
+# Rows of the plant's buffer B (each (nv,)): the state, the stages, the friction (see coulomb_advancer).
+Q, V, TE, FREE, QS, VS, TS, A1, X2, X3, X4, X5, QN, VN, FC, FV, FCOUL, D0, CMASK, DQ = range(20)
+ROWS = 20
 # Rows of the ETDRK4 weight table W (etd_weights' 11 arrays, in its order).
 E2, WA, WB, E1, WQ, QW1, QW2, QW4, VW1, VW2, VW4 = range(11)
 
 
 # --------------------------------------------------------------------------------------- the plant
-@njit(cache=True)
-def load(B: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray, coulomb: bool) -> int:
+@law
+def load(B: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray, coulomb: bool, vs: bool) -> int:
     """Start a sample (q, v, τ) and decide its first mode if no joint with Coulomb friction is at rest.
 
-    ``decide`` of :func:`~vfc_pin.simulate.stick_slip.coulomb_advancer`:
+    the mode decision of :func:`~vfc_pin.simulate.stick_slip.coulomb_advancer`:
     F_c s = F_c sign(v), te = τ − F_c s, the stage torque te − F_v v, every
     joint free; see :func:`decide`.
     """
-    n = q.shape[0]
+    n = v.shape[0]
     for i in range(n):
-        B[Q, i] = q[i]
+        if vs:  # on a manifold the driver holds q (nq != nv)
+            B[Q, i] = q[i]
         B[V, i] = v[i]
     return decide(B, tau, coulomb)
 
 
-@njit(cache=True)
+@law
 def decide(B: np.ndarray, tau: np.ndarray, coulomb: bool) -> int:
     """:func:`load`'s mode decision at the state in B (rows Q, V).
 
@@ -66,7 +68,7 @@ def decide(B: np.ndarray, tau: np.ndarray, coulomb: bool) -> int:
     return key
 
 
-@njit(cache=True)
+@law
 def holds(B: np.ndarray, r: np.ndarray, limit: np.ndarray) -> bool:
     """Whether every joint at rest is held: |te − RNEA(q, v, q̈)| <= the limit (F_c on them, inf elsewhere)."""
     for i in range(r.shape[0]):
@@ -75,15 +77,16 @@ def holds(B: np.ndarray, r: np.ndarray, limit: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
-def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float) -> int:
+@law
+def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float, vs: bool) -> int:
     """Stage k (0–3) of one classical RK4 step of length h from (B[Q], B[V]), given q̈ = a of stage k.
 
     ``rk4`` of :func:`~vfc_pin.simulate.stick_slip.coulomb_advancer` with
     ``exp`` False: stages 0–2 write the next stage's (q, v, torque) into
     rows QS, VS, TS; stage 3 writes the step's end into QN, VN and returns
     how many sliding joints' speed changed sign (v_end F_c s < 0), the others 0.
-    The acceleration is masked by FREE (the stuck joints' q̈ = 0).
+    The acceleration is masked by FREE (the stuck joints' q̈ = 0). Not
+    ``vs``: the positions are increments in row DQ instead (QS: q ⊕ DQ; QN: q ⊕ DQ).
     """
     n = a.shape[0]
     hh = 0.5 * h
@@ -93,7 +96,10 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float) -> int:
             B[A1, i] = ai
             v2 = B[V, i] + hh * ai
             B[X2, i] = v2
-            B[QS, i] = B[Q, i] + hh * B[V, i]
+            if vs:
+                B[QS, i] = B[Q, i] + hh * B[V, i]
+            else:
+                B[DQ, i] = hh * B[V, i]
             B[VS, i] = v2
             B[TS, i] = B[TE, i] - B[FV, i] * v2
         return 0
@@ -103,7 +109,10 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float) -> int:
             B[X4, i] = ai  # a2
             v3 = B[V, i] + hh * ai
             B[X3, i] = v3
-            B[QS, i] = B[Q, i] + hh * B[X2, i]
+            if vs:
+                B[QS, i] = B[Q, i] + hh * B[X2, i]
+            else:
+                B[DQ, i] = hh * B[X2, i]
             B[VS, i] = v3
             B[TS, i] = B[TE, i] - B[FV, i] * v3
         return 0
@@ -112,7 +121,10 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float) -> int:
             ai = a[i] * B[FREE, i]
             B[X5, i] = ai  # a3
             v4 = B[V, i] + h * ai
-            B[QS, i] = B[Q, i] + h * B[X3, i]
+            if vs:
+                B[QS, i] = B[Q, i] + h * B[X3, i]
+            else:
+                B[DQ, i] = h * B[X3, i]
             B[VS, i] = v4
             B[TS, i] = B[TE, i] - B[FV, i] * v4
         return 0
@@ -121,7 +133,11 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float) -> int:
     for i in range(n):
         a4 = a[i] * B[FREE, i]
         v4 = B[VS, i]
-        B[QN, i] = B[Q, i] + h6 * (B[V, i] + v4 + 2.0 * (B[X2, i] + B[X3, i]))
+        dq = h6 * (B[V, i] + v4 + 2.0 * (B[X2, i] + B[X3, i]))
+        if vs:
+            B[QN, i] = B[Q, i] + dq
+        else:
+            B[DQ, i] = dq
         vn = B[V, i] + h6 * (B[A1, i] + a4 + 2.0 * (B[X4, i] + B[X5, i]))
         B[VN, i] = vn
         if vn * B[FC, i] < 0.0:
@@ -129,12 +145,14 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float) -> int:
     return stops
 
 
-@njit(cache=True)
-def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray) -> int:
+@law
+def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray, vs: bool) -> int:
     """Stage k (0–3) of one ETDRK4 step (weights W: ``etd_weights``) from (B[Q], B[V]); as :func:`rk4_stage`.
 
     ``rk4`` of :func:`~vfc_pin.simulate.stick_slip.coulomb_advancer` with
     ``exp`` True, term by term: n1 = a1 + d0 v, then the stages a, b, c.
+    Not ``vs``: increments in row DQ, from q, except stage c's, from q_a
+    (the driver keeps q_a = q ⊕ the stage-a increment).
     """
     n = a.shape[0]
     if k == 0:
@@ -143,11 +161,14 @@ def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray) -> int:
             n1 = a[i] * B[FREE, i] + d0 * v
             B[A1, i] = n1
             Av, ev = W[WA, i] * v, W[E2, i] * v
-            qa = B[Q, i] + (Av + W[WB, i] * n1)
             va = ev + W[WA, i] * n1
-            B[X2, i] = qa
+            if vs:
+                qa = B[Q, i] + (Av + W[WB, i] * n1)
+                B[X2, i] = qa
+                B[QS, i] = qa
+            else:
+                B[DQ, i] = Av + W[WB, i] * n1
             B[X3, i] = va
-            B[QS, i] = qa
             B[VS, i] = va
             B[TS, i] = B[TE, i] - B[FV, i] * va
         return 0
@@ -158,9 +179,11 @@ def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray) -> int:
             na = a[i] * B[FREE, i] + d0 * va
             B[X4, i] = na
             Av, ev = W[WA, i] * v, W[E2, i] * v
-            qb = B[Q, i] + (Av + W[WB, i] * na)
             vb = ev + W[WA, i] * na
-            B[QS, i] = qb
+            if vs:
+                B[QS, i] = B[Q, i] + (Av + W[WB, i] * na)
+            else:
+                B[DQ, i] = Av + W[WB, i] * na
             B[VS, i] = vb
             B[TS, i] = B[TE, i] - B[FV, i] * vb
         return 0
@@ -171,10 +194,12 @@ def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray) -> int:
             nb = a[i] * B[FREE, i] + d0 * vb
             B[X5, i] = nb
             m = 2.0 * nb - B[A1, i]
-            qa, va = B[X2, i], B[X3, i]
-            qc = qa + (W[WA, i] * va + W[WB, i] * m)
+            va = B[X3, i]
             vc = W[E2, i] * va + W[WA, i] * m
-            B[QS, i] = qc
+            if vs:
+                B[QS, i] = B[X2, i] + (W[WA, i] * va + W[WB, i] * m)
+            else:
+                B[DQ, i] = W[WA, i] * va + W[WB, i] * m
             B[VS, i] = vc
             B[TS, i] = B[TE, i] - B[FV, i] * vc
         return 0
@@ -184,7 +209,11 @@ def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray) -> int:
         nc = a[i] * B[FREE, i] + d0 * B[VS, i]
         n1 = B[A1, i]
         s = B[X4, i] + B[X5, i]
-        B[QN, i] = B[Q, i] + (W[WQ, i] * v + (W[QW1, i] * n1 + W[QW2, i] * s + W[QW4, i] * nc))
+        dq = W[WQ, i] * v + (W[QW1, i] * n1 + W[QW2, i] * s + W[QW4, i] * nc)
+        if vs:
+            B[QN, i] = B[Q, i] + dq
+        else:
+            B[DQ, i] = dq
         vn = W[E1, i] * v + (W[VW1, i] * n1 + W[VW2, i] * s + W[VW4, i] * nc)
         B[VN, i] = vn
         if vn * B[FC, i] < 0.0:
@@ -192,9 +221,10 @@ def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray) -> int:
     return stops
 
 
-@njit(cache=True)
-def commit(B: np.ndarray) -> None:
-    """The step's end becomes the state: rows QN, VN into Q, V."""
+@law
+def commit(B: np.ndarray, vs: bool) -> None:
+    """The step's end becomes the state: rows QN, VN into Q, V (V only, off a vector space)."""
     for i in range(B.shape[1]):
-        B[Q, i] = B[QN, i]
+        if vs:
+            B[Q, i] = B[QN, i]
         B[V, i] = B[VN, i]
