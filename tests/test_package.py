@@ -10,13 +10,28 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_core_import_is_light():
+    # (numba, which compiles the laws, imports scipy itself when it is installed: not checked here)
     code = (
         "import sys, vfc_pin\n"
-        "heavy = [m for m in ('matplotlib', 'meshcat', 'dask', 'distributed', 'scipy') if m in sys.modules]\n"
+        "heavy = [m for m in ('matplotlib', 'meshcat', 'dask', 'distributed') if m in sys.modules]\n"
         "print(','.join(heavy))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd="/")
     assert out.stdout.strip() == "", f"core import pulled in: {out.stdout.strip()}"
+
+
+def test_the_core_runs_without_scipy():
+    """scipy is an optional extra (contours): the core imports and simulates without it."""
+    code = (
+        "import sys\n"
+        "sys.modules['scipy'] = None\n"
+        "import vfc_pin\n"
+        "from vfc_pin.paper.setup import paper_run\n"
+        "print(paper_run(duration=0.05).info['engine'])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd="/", timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-1] == "fastn"
 
 
 def test_the_paper_application_is_apart_from_the_library():

@@ -43,16 +43,23 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .._checks import FloatArray, gain_matrix, positive_scalar, same_dims
+from .._checks import FloatArray, flag, gain_matrix, positive_scalar, same_dims
+from .._linalg import spd_inverse
 from ..exceptions import InputError, SingularityError
-from ..fields.base import JointField
+from ..fields.base import JointField, regular_inverse
 from ..robot import COULOMB_WIDTH
-from ._friction import friction_compensation, friction_option
+from . import inverse_dynamics as ex
+from . import robust as rb
+from ._friction import FRICTION_CODES, friction_option
 from .base import Controller
 from .trajectory import Trajectory
 
 if TYPE_CHECKING:
     from ..robot import Robot
+
+
+#: a tracker's J is singular where 1/‖J⁻¹‖_F < this [m/rad] (the VFC mapping's default sigma_min)
+SIGMA_MIN = 1e-6
 
 
 class _TimedTracker(Controller):
@@ -102,12 +109,11 @@ class _TimedTracker(Controller):
         """
         y_d, yd_d, ydd_d = self.trajectory.state(t)
         y, J, Jd = self.robot.kinematics(q, v)
-        try:
-            Jinv = np.linalg.inv(J)
-        except np.linalg.LinAlgError:
-            Jinv = None
-        if Jinv is None or not np.isfinite(Jinv).all() or np.linalg.norm(Jinv) > 1e6:
-            raise SingularityError(f"the task Jacobian is singular at q = {np.asarray(q).tolist()}")
+        Jinv = regular_inverse(J, SIGMA_MIN)  # the VFC mapping's test of a regular J
+        if Jinv is None:
+            raise SingularityError(
+                f"the task Jacobian is singular at q = {np.asarray(q).tolist()} (1/‖J⁻¹‖_F < {SIGMA_MIN:g})"
+            )
         e_y = y_d - y
         Kt = self.K_theta
         theta = Jinv @ (yd_d + Kt @ e_y)
@@ -164,6 +170,9 @@ class ComputedTorqueTracker(_TimedTracker):
         self.friction_model = friction_option(friction)
         self.friction = self.friction_model is not None
         self.coulomb_width = positive_scalar(coulomb_width, "coulomb_width", "rad/s")
+        C = self._C = np.zeros((ex.C_ROWS, self.nv))
+        C[ex.FV], C[ex.FC] = robot.viscous_friction, robot.coulomb_friction
+        C[ex.LIM] = np.inf if self.torque_limits is None else self.torque_limits
 
     def reset(self, q: Any, v: Any) -> None:
         """Restart the clock at t = 0 (q [rad], v [rad/s] the first measurement, checked)."""
@@ -171,16 +180,27 @@ class ComputedTorqueTracker(_TimedTracker):
         self.k = 0
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """One sample at t = k T_s: τ = RNEA(q, v, β_t + K_r e_r) (+ τ_f(v)) [N m], then k ← k + 1."""
+        """One sample at t = k T_s: τ = RNEA(q, v, β_t + K_r e_r) (+ τ_f(v)) [N m], then k ← k + 1.
+
+        The law is (4)'s own bodies (:func:`~vfc_pin.control.inverse_dynamics.exact_acceleration`,
+        :func:`~vfc_pin.control.inverse_dynamics.exact_torque`) on ϑ_t.
+        """
         q, v = self._checked(q, v)
-        theta, beta = self.timed_field(q, v, self.k * self.sample_time)
-        e_r = theta - v
-        self.desired_velocity, self.beta, self.e_r = theta, beta, e_r
-        r, a = self.robot, beta + self.Kr @ e_r
-        tau = pin.rnea(r.model, r.data, q, v, a).copy()
-        tau += friction_compensation(self.friction_model, r, v, a, self.coulomb_width)
+        C, r = self._C, self.robot
+        C[ex.THETA], C[ex.BETA] = self.timed_field(q, v, self.k * self.sample_time)
+        ex.exact_acceleration(v, C, self.Kr)
+        ex.exact_torque(
+            pin.rnea(r.model, r.data, q, v, C[ex.ACC]),
+            v,
+            C,
+            FRICTION_CODES[self.friction_model],
+            1.0 / self.coulomb_width,
+            self.torque_limits is not None,
+        )
+        self.desired_velocity, self.beta, self.e_r = C[ex.THETA].copy(), C[ex.BETA].copy(), C[ex.ER].copy()
+        self.tau_command, self.tau = C[ex.TAUC].copy(), C[ex.TAU].copy()
         self.k += 1
-        return self._saturate(tau).copy()
+        return self.tau.copy()
 
     def internals(self) -> dict[str, FloatArray]:
         """e_r, β_t, y_d and e_y of the last step."""
@@ -243,11 +263,14 @@ class PIDTracker(_TimedTracker):
         """Check the trajectory, model and gains."""
         super().__init__(trajectory, robot, field, K_theta, Kr, sample_time, torque_limits)
         self.Mbar = gain_matrix(Mbar, self.nv, "Mbar")
-        self._Mbar_inv = np.asarray(np.linalg.inv(self.Mbar), dtype=float)
         self.xi = positive_scalar(xi, "xi", "s")
-        self.anti_windup = bool(anti_windup)
+        self.anti_windup = flag(anti_windup, "anti_windup")
         self.w = np.zeros(self.nv)
         self.eta_bar = np.zeros(self.nv)
+        K = self._K = np.zeros((7, self.nv, self.nv))
+        K[rb.K_MBAR], K[rb.K_KR], K[rb.K_MINV] = self.Mbar, self.Kr, spd_inverse(self.Mbar)
+        C = self._C = np.zeros((rb.C_ROWS, self.nv))  # φ̄ = 0: no model of g or C
+        C[rb.LIM] = np.inf if self.torque_limits is None else self.torque_limits
 
     def reset(self, q: Any, v: Any) -> None:
         """t = 0 and w(0) = −e_r(0), so that η̄(0) = 0 (q [rad], v [rad/s] the first measurement)."""
@@ -258,19 +281,30 @@ class PIDTracker(_TimedTracker):
         self.eta_bar = np.zeros(self.nv)
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """One sample at t = k T_s: τ = M̄(β_t + η̄ + K_r e_r) [N m], then w ← w + T_s ẇ and k ← k + 1."""
+        """One sample at t = k T_s: τ = M̄(β_t + η̄ + K_r e_r) [N m], then w ← w + T_s ẇ and k ← k + 1.
+
+        The law is the robust VFC's own body, :func:`~vfc_pin.control.robust.observer_law`, on ϑ_t.
+        """
         q, v = self._checked(q, v)
-        theta, beta = self.timed_field(q, v, self.k * self.sample_time)
-        e_r = theta - v
-        kre = self.Kr @ e_r
-        eta = (self.w + e_r) / self.xi  # η̄ (12)
-        tau_c = self.Mbar @ (beta + eta + kre)  # (11) with φ̄ = 0
-        tau = self._saturate(tau_c)
-        self.desired_velocity, self.beta, self.e_r, self.eta_bar = theta, beta, e_r, eta
-        dw = kre + self._Mbar_inv @ (tau - tau_c) if self.anti_windup else kre
-        self.w = self.w + self.sample_time * dw
+        C = self._C
+        C[rb.THETA], C[rb.BETA] = self.timed_field(q, v, self.k * self.sample_time)
+        C[rb.STATE] = self.w
+        rb.observer_law(
+            v,
+            C,
+            self._K,
+            False,
+            self.xi,
+            self.sample_time,
+            False,
+            self.torque_limits is not None,
+            self.anti_windup,
+        )
+        self.desired_velocity, self.beta = C[rb.THETA].copy(), C[rb.BETA].copy()
+        self.e_r, self.eta_bar, self.w = C[rb.ER].copy(), C[rb.ETA].copy(), C[rb.STATE].copy()
+        self.tau_command, self.tau = C[rb.TAUC].copy(), C[rb.TAU].copy()
         self.k += 1
-        return tau.copy()
+        return self.tau.copy()
 
     def internals(self) -> dict[str, FloatArray]:
         """e_r, β_t, y_d, e_y, η̄ (of the last step) and w (for the next)."""
