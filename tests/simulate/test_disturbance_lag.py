@@ -71,11 +71,30 @@ def test_the_disturbance_is_checked_and_its_errors_propagate(arm, jf):
     with pytest.raises(KeyError, match="user's own"):
         vfc.simulate(arm, ctrl, Q0, duration=0.1, disturbance=broken)
     robust = vfc.control.RobustVFC(jf, np.diag([3.0, 0.2]))
-    with pytest.raises(InputError, match="reference loop only"):
-        vfc.simulate(arm, robust, Q0, duration=0.1, disturbance=lambda t: np.zeros(2), engine="fastn")
-    with pytest.raises(InputError, match="reference loop only"):
-        vfc.simulate(arm, robust, Q0, duration=0.1, actuator_lag=0.01, engine="fastn")
-    assert vfc.simulate(arm, robust, Q0, duration=0.1, actuator_lag=0.01).info["engine"] == "reference"
+    with pytest.raises(KeyError, match="user's own"):
+        vfc.simulate(arm, robust, Q0, duration=0.1, disturbance=broken, engine="fastn")
+
+
+@pytest.mark.parametrize(
+    "opts", [{"actuator_lag": 0.01}, {"disturbance": "push"}, {"actuator_lag": 0.004, "disturbance": "push"}]
+)
+def test_the_compiled_loop_runs_a_lag_and_a_push_as_the_reference(arm, jf, opts):
+    """Both engines: the same lagged torque, the same push, to 1e-8 (they were refused on fastn)."""
+    opts = dict(opts)
+    if opts.get("disturbance") == "push":
+        opts["disturbance"] = lambda t: np.array([15.0, -2.0]) if 0.2 <= t < 0.3 else np.zeros(2)
+    runs = []
+    for engine in ("fastn", "reference"):
+        ctrl = vfc.control.RobustVFC(jf, np.diag([3.0, 0.2]), torque_limits=arm.torque_limits)
+        res = vfc.simulate(
+            arm, ctrl, Q0, duration=1.0, friction=True, torque_limits=True, engine=engine, **opts
+        )
+        assert res.info["engine"] == engine
+        runs.append(res)
+    a, b = runs
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(a.tau, b.tau, rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(a.tau_command, b.tau_command, rtol=1e-8, atol=1e-8)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, "fast"])

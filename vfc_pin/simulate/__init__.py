@@ -177,8 +177,7 @@ def simulate(
             and result; ``friction=True`` is MuJoCo's ``damping`` and
             ``frictionloss`` (``coulomb_width`` is not used); MuJoCo's RK4 takes
             ``substeps`` steps per sample (default: steps of at most 2 ms).
-            ``disturbance`` and ``actuator_lag`` run on the reference loop (and
-            MuJoCo's) only.
+            ``disturbance`` and ``actuator_lag`` act alike on every engine.
         engine_options: for ``engine="mujoco"``, keywords of
             :class:`~vfc_pin.simulate.mujoco.MujocoPlant`: ``integrator``
             ("RK4", "Euler", "implicit", "implicitfast"), ``timestep`` [s],
@@ -288,17 +287,30 @@ def simulate(
     v_meas = sensors.measure_v(q_meas, v)
     controller.reset(q_meas, v_meas)
 
+    lag = None if lag_time is None else actuator_lag_fn(lag_time, Ts)
     bar = progress_bar(N, progress)
     wall0 = time.perf_counter()
     try:
         if chosen == "fastn":
             assert model is not None
             tr = fastn.run_fastn(
-                controller, model, sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
+                controller,
+                model,
+                sensors,
+                q,
+                v,
+                q_meas,
+                v_meas,
+                N,
+                Ts,
+                limits,
+                divergence_speed,
+                bar,
+                disturbance,
+                lag,
             )
         else:
             assert advance is not None
-            lag = None if lag_time is None else actuator_lag_fn(lag_time, Ts)
             tr = run_reference(
                 controller,
                 advance,

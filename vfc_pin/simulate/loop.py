@@ -197,7 +197,7 @@ def run_reference(
         if k == N - 1:
             break
         if disturbance is not None:
-            tau = tau + _disturbance(disturbance, k * Ts, nv)
+            tau = tau + disturbance_torque(disturbance, k * Ts, nv)
         try:
             q, v, ns = advance(q, v, tau)
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio failing on the plant
@@ -220,7 +220,7 @@ def run_reference(
     return tr
 
 
-def _disturbance(disturbance: Callable[[float], Any], t: float, nv: int) -> FloatArray:
+def disturbance_torque(disturbance: Callable[[float], Any], t: float, nv: int) -> FloatArray:
     """disturbance(t) checked: a finite (nv,) torque [N m]."""
     out = disturbance(t)
     try:

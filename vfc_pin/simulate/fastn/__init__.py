@@ -51,8 +51,6 @@ def unsupported(
     actuator_lag: Any = None,
 ) -> str | None:
     """Why this engine cannot run the loop, or None if it can (the public protocol only; see the module)."""
-    if disturbance is not None or actuator_lag is not None:
-        return "a disturbance or an actuator lag runs on the reference loop only"
     if model.smooth:
         return "friction='smooth' (the tanh model, kept for validation) runs on the reference loop only"
     why = _numba_missing()
@@ -89,6 +87,8 @@ def run_fastn(
     limits: FloatArray | None,
     divergence_speed: float,
     bar: Any,
+    disturbance: Any = None,
+    lag: Any = None,
 ) -> Trace:
     """:func:`~vfc_pin.simulate.loop.run_reference` on the controller's kernel and the fused plant.
 
@@ -101,7 +101,20 @@ def run_fastn(
     assert kernel is not None  # unsupported() checked
     try:
         return run(
-            kernel, model.advancer(), sensors, q, v, q_meas, v_meas, N, Ts, limits, divergence_speed, bar
+            kernel,
+            model.advancer(),
+            sensors,
+            q,
+            v,
+            q_meas,
+            v_meas,
+            N,
+            Ts,
+            limits,
+            divergence_speed,
+            bar,
+            disturbance,
+            lag,
         )
     finally:
         kernel.sync()

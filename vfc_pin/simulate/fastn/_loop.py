@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -10,7 +11,7 @@ import numpy as np
 from ..._checks import FloatArray
 from ...control.base import Kernel
 from ...control.saturation import clip_into
-from ..loop import Advance, Trace, blown_up
+from ..loop import Advance, Trace, blown_up, disturbance_torque
 from ..sensors import Sensors
 
 
@@ -27,13 +28,16 @@ def run_fastn(
     limits: FloatArray | None,
     divergence_speed: float,
     bar: Any,
+    disturbance: Callable[[float], Any] | None = None,
+    lag: Callable[[FloatArray], FloatArray] | None = None,
 ) -> Trace:
     """The samples k = 0 … N − 1, as the reference loop runs them (same records and divergence rules).
 
     The controller's whole sample is its kernel's buffer, recorded with one
     copy; its torque saturated at the plant's ``limits`` is the one applied.
-    An exception from the user's code (a task field, the null-space field)
-    propagates, as in the reference loop.
+    An exception from the user's code (a field, ``disturbance``) propagates,
+    as in the reference loop; ``lag`` and ``disturbance`` act as there
+    (:func:`~vfc_pin.simulate.loop.run_reference`).
     """
     nq, nv = q.shape[0], v.shape[0]
     C = ctrl.C
@@ -51,14 +55,18 @@ def run_fastn(
         R[k] = C
         applied = TA[k]
         finite = clip_into(tau, lim, has_limits, applied)
+        if lag is not None:
+            applied[:] = lag(applied.copy())  # (the lag keeps its argument: a copy, not the record's row)
+            finite = finite and bool(np.isfinite(applied).all())
         n = k + 1
         if code & 2 or not finite:
             tr.stop(k * Ts, "the controller returned a non-finite torque")
             break
         if k == N - 1:
             break
+        acting = applied if disturbance is None else applied + disturbance_torque(disturbance, k * Ts, nv)
         try:
-            q, v, ns = advance(q, v, applied)
+            q, v, ns = advance(q, v, acting)
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:  # Pinocchio failing on the plant
             tr.stop((k + 1) * Ts, f"the plant's integration failed: {type(exc).__name__}: {exc}")
             break
