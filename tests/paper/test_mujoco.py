@@ -27,11 +27,7 @@ def _metrics(xi, engine="auto", plant=None, **options):
     res = paper.simulate_paper(
         arm if plant is None else plant, paper.robust_controller(arm, xi), engine=engine, **options
     )
-    # the smooth (tanh) friction model runs on the reference loop only
-    expected = (
-        "mujoco" if engine == "mujoco" else "reference" if options.get("friction") == "smooth" else "fastn"
-    )
-    assert res.info["engine"] == expected
+    assert res.info["engine"] == ("mujoco" if engine == "mujoco" else "fastn")
     s = res.summary(transient=paper.TRANSIENT)
     return np.array([s[k] for k in METRICS])
 

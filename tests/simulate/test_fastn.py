@@ -333,17 +333,18 @@ def test_what_fastn_does_not_copy_runs_on_the_reference_loop(ur5f) -> None:
 
     cases = {
         "Damped": (Damped(jf, Mbar=Mbar, sample_time=0.002), {}),
-        "smooth": (RobustVFC(jf, Mbar=Mbar, sample_time=0.002), dict(friction="smooth")),
-        "disturbance": (RobustVFC(jf, Mbar=Mbar, sample_time=0.002), dict(disturbance=lambda t: np.zeros(6))),
     }
     why = {
         "Damped": "Damped has no compiled kernel",
-        "smooth": "smooth",
-        "disturbance": "disturbance",
     }
     for name, (ctrl, opts) in cases.items():
         res = vfc.simulate(ur5f, ctrl, UR5_Q0, duration=0.01, progress=False, **opts)
         assert res.info["engine"] == "reference", name
+    # the smooth friction model and a push run on the compiled loop (they were refused there)
+    for opts in (dict(friction="smooth"), dict(disturbance=lambda t: np.zeros(6))):
+        make = lambda: RobustVFC(jf, Mbar=Mbar, sample_time=0.002)  # noqa: E731
+        (a, _), (b, _) = _both(ur5f, make, UR5_Q0, duration=0.2, **opts)
+        _assert_close(a, b)
         with pytest.raises(InputError, match=f"engine 'fastn' cannot run.*{why[name]}"):
             vfc.simulate(ur5f, ctrl, UR5_Q0, duration=0.01, progress=False, engine="fastn", **opts)
     model = Plant(ur5f, True, 0.02)

@@ -51,8 +51,6 @@ def unsupported(
     actuator_lag: Any = None,
 ) -> str | None:
     """Why this engine cannot run the loop, or None if it can (the public protocol only; see the module)."""
-    if model.smooth:
-        return "friction='smooth' (the tanh model, kept for validation) runs on the reference loop only"
     why = _numba_missing()
     if why is not None:
         return why
