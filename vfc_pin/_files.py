@@ -7,6 +7,7 @@ reader never sees half a file and a failed write leaves the previous one.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -30,13 +31,47 @@ def output_path(path: Any, argument: str) -> Path:
     return out
 
 
+def special_kind(path: Path) -> str | None:
+    """What ``path`` is if it is not a regular file ("a character device", "a FIFO", ...), else None.
+
+    Symbolic links are followed: a link to ``/dev/null`` is a character
+    device. A path that does not exist (or cannot be inspected) is None.
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return None
+    for test, kind in (
+        (stat.S_ISREG, None),
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return kind
+    return "not a regular file"
+
+
 def atomic_write(path: Path, write: Callable[[Path], Any], argument: str) -> Path:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then move it onto ``path``.
 
+    A ``path`` that exists and is not a regular file (a device such as
+    ``/dev/null``, a FIFO, a socket, a folder; a symbolic link is followed) is
+    refused: moving a file onto it would replace the device or pipe itself.
+
     Raises:
-        OutputError: the folder is not writable, the disk is full, ... (names
-            the file and ``argument``).
+        OutputError: ``path`` is a special file; the folder is not writable,
+            the disk is full, ... (names the file and ``argument``).
     """
+    kind = special_kind(path)
+    if kind is not None:
+        raise OutputError(
+            f"{argument}: {str(path)!r} is {kind}, not a regular file: refusing to replace it "
+            "with one; give the name of a regular file",
+            argument,
+        )
     try:
         fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
@@ -51,3 +86,21 @@ def atomic_write(path: Path, write: Callable[[Path], Any], argument: str) -> Pat
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def folder_argument(text: str) -> Path:
+    """A command line's ``--out FOLDER``: a non-empty path (argparse's ``type=``).
+
+    An empty or blank name would be the current folder, where the command's
+    files would land unasked; ``--out .`` says that on purpose.
+
+    Raises:
+        argparse.ArgumentTypeError: an empty or blank name (argparse prints it as one line).
+    """
+    import argparse
+
+    if not text.strip():
+        raise argparse.ArgumentTypeError(
+            f"expected a folder name, got {text!r} (for the current folder, write --out .)"
+        )
+    return Path(text)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._checks import describe
-from .._files import atomic_write
+from .._files import atomic_write, special_kind
 from ..exceptions import InputError, OutputError
 
 if TYPE_CHECKING:
@@ -98,9 +98,10 @@ class _Journal:
             self.kept = self._read(header)
         try:
             stem.parent.mkdir(parents=True, exist_ok=True)
-            for suffix in (".csv", ".parquet"):
-                if stem.with_name(stem.name + suffix).is_dir():
-                    raise IsADirectoryError(f"{stem.with_name(stem.name + suffix)} is a folder")
+            for suffix in (".csv", ".parquet", JOURNAL_SUFFIX):
+                kind = special_kind(stem.with_name(stem.name + suffix))
+                if kind is not None:  # a FIFO would block the open below; a device would eat the table
+                    raise OSError(f"{stem.with_name(stem.name + suffix)} is {kind}, not a regular file")
             self.file = open(self.path, "a" if exists else "w", encoding="utf-8")  # noqa: SIM115
         except OSError as exc:
             raise OutputError(
