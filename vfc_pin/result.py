@@ -356,8 +356,13 @@ class SimulationResult:
         kw: dict[str, Any] = {}
         for key, types in cls._META.items():
             if key in meta:
-                if not isinstance(meta[key], types) or (key == "sample_time" and not meta[key] > 0):
-                    raise ResultFileError(f"{p}: metadata {key!r} = {meta[key]!r} is not valid", "path")
+                why = _meta_problem(key, meta[key], types)
+                if why:
+                    raise ResultFileError(
+                        f"{p}: metadata {key!r} = {meta[key]!r} is not valid: {why}, got "
+                        f"{type(meta[key]).__name__}",
+                        "path",
+                    )
                 kw[key] = meta[key]
         if "sample_time" not in kw:
             raise ResultFileError(f"{p}: its metadata lacks 'sample_time'", "path")
@@ -373,6 +378,35 @@ class SimulationResult:
         return (
             f"SimulationResult({self.robot_name!r}, {len(self)} samples, T_s={self.sample_time:g} s{state})"
         )
+
+
+_META_MEANING = {
+    "sample_time": "a finite number > 0 [s]",
+    "robot_name": "text",
+    "info": "a JSON object",
+    "diverged": "true or false",
+    "diverged_time": "a number [s] or null",
+    "diverged_reason": "text",
+    "robot_hash": "text",
+}
+
+
+def _meta_problem(key: str, value: Any, types: Any) -> str:
+    """Why ``value`` cannot be the metadata field ``key`` ("" if it can): its type, then its range.
+
+    ``bool`` is an ``int`` to Python, but ``true`` is not a number of seconds:
+    a boolean is accepted only where the field is a boolean.
+    """
+    expected = f"expected {_META_MEANING.get(key, types)}"
+    if isinstance(value, bool) and types is not bool:
+        return expected
+    if not isinstance(value, types):
+        return expected
+    if key == "sample_time" and not (math.isfinite(value) and value > 0):
+        return expected
+    if key == "diverged_time" and value is not None and math.isinf(value):
+        return expected
+    return ""
 
 
 def _npz_headers(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype[Any], int]]:
