@@ -22,6 +22,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from . import __version__
+from ._files import folder_argument
 from .exceptions import InputError, OutputError, VfcError
 
 PROG = "vfc-pin"
@@ -79,9 +80,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Velocity field control on Pinocchio.")
     p.add_argument("--debug", action="store_true", help="on an error, show the traceback (anywhere)")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
+    # not required=True: argparse would then report a missing command before an unknown option
+    # (``vfc-pin --bogus``: "arguments are required: command"); main() asks for the command itself
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
     pp = sub.add_parser("paper", help="reproduce the paper's experiment (Sec. VI): table, Figs. 2-4, replay")
-    pp.add_argument("--out", default="paper_out", help="output folder (default: paper_out)")
+    pp.add_argument(
+        "--out", default="paper_out", type=folder_argument, help="output folder (default: paper_out)"
+    )
     pp.add_argument("--duration", type=float, default=20.0, help="simulated time per run [s] (default 20)")
     pp.add_argument(
         "--xi",
@@ -164,7 +169,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script: the command's status, 2 for usage errors, 1 for failures."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
-    args = build_parser().parse_args([a for a in argv if a != "--debug"])
+    parser = build_parser()
+    args = parser.parse_args([a for a in argv if a != "--debug"])  # unknown options: one line, exit 2
+    if args.command is None:
+        commands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        names = ", ".join(str(c) for a in commands for c in (a.choices or ()))
+        parser.error(f"a command is required: one of {names}")
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning

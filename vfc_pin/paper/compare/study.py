@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..._files import folder_argument
 from ...control import CircleTrajectory
 from ...exceptions import InputError
 from ...result import SimulationResult
@@ -192,7 +193,9 @@ def register_cli(sub: Any) -> None:
     p = sub.add_parser(
         "compare", help="timed-trajectory tracking against VFC on the paper's circle (radial reduction)"
     )
-    p.add_argument("--out", required=True, type=Path, help="folder for the table, figures and JSON")
+    p.add_argument(
+        "--out", required=True, type=folder_argument, help="folder for the table, figures and JSON"
+    )
     p.add_argument("--duration", type=float, default=DURATION, help="simulated time per run [s]")
     p.add_argument(
         "--conditions", nargs="+", default=None, help="among nominal torque_limit payload push all"

@@ -15,7 +15,7 @@ import numpy as np
 from ..._checks import floats, positive_scalar
 from ...exceptions import InputError
 from ...sweep import save_table, sweep
-from ..setup import TRANSIENT
+from ..setup import SAMPLE_TIME, TRANSIENT
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -36,10 +36,17 @@ def study_times(duration: Any, transient: Any) -> tuple[float, float]:
     """(duration, transient) [s], checked: the transient defaults to 10 s or half the run, if shorter.
 
     Raises:
-        InputError: a duration not > 0, a transient not finite and >= 0, or a
-            transient not shorter than the duration.
+        InputError: a duration shorter than two samples of the paper's T_s, a
+            transient not finite and >= 0, or a transient not shorter than the duration.
     """
     d = positive_scalar(duration, "duration", "s")
+    if d < 2 * SAMPLE_TIME:
+        raise InputError(
+            f"duration = {d:g} s is shorter than two samples (2 T_s = {2 * SAMPLE_TIME:g} s): a run "
+            "would have no sample to judge it by, and the study's numbers would be made up; give a "
+            "longer duration (--duration)",
+            "duration",
+        )
     if transient is None:
         return d, min(TRANSIENT, d / 2.0)
     t = positive_scalar(transient, "transient", "s", allow_zero=True)

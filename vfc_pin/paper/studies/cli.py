@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 from typing import Any
 
+from ..._files import folder_argument
 from ..setup import DURATION, TRANSIENT, XIS
 from ._shared import StudyResult, json_default
 from .initial import initial_study
@@ -33,7 +33,7 @@ def _common_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _common(p: argparse.ArgumentParser, duration: float) -> None:
-    p.add_argument("--out", required=True, type=Path, help="folder for the CSV, PNG and JSON")
+    p.add_argument("--out", required=True, type=folder_argument, help="folder for the CSV, PNG and JSON")
     p.add_argument(
         "--duration", type=float, default=duration, help="simulated time per run [s] (default: %(default)g)"
     )
