@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .._budget import check_memory
 from .._checks import FloatArray, integer, positive_scalar
 from ..exceptions import InputError
 
@@ -14,15 +15,28 @@ Constraint = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
 
 #: most steps of ``ds`` a trace may take (``max_length / ds``): bounds its time (~50 µs a step)
 MAX_STEPS = 1_000_000
-#: most points ``curve_points(n)`` returns (16 MB of 2-D points)
-MAX_POINTS = 1_000_000
+#: memory [bytes] per coordinate of one point of ``curve_points(n)``: the (n, dim) result and the
+#: ~11 arrays of that size that tracing, resampling or a spline's evaluation hold beside it
+POINT_COORD_BYTES = 8 * 12
 
 
-def point_count(n: object) -> int:
-    """``n`` of ``curve_points(n)``: an integer in [1, :data:`MAX_POINTS`]."""
+def point_count(n: object, dim: int = 2) -> int:
+    """``n`` of ``curve_points(n)``: an integer >= 1 whose (n, ``dim``) points fit in memory.
+
+    Raises:
+        InputError: not an integer >= 1, or more points than the memory
+            budget of :mod:`vfc_pin._budget` holds (the message says how many fit).
+    """
     k = integer(n, "n", 1, " (points along the curve)")
-    if k > MAX_POINTS:
-        raise InputError(f"n must be at most {MAX_POINTS} points along the curve, got {n!r}", "n")
+    per = POINT_COORD_BYTES * dim + 64
+    check_memory(
+        "n",
+        k,
+        k * per,
+        lambda budget: budget // per,
+        f"{k:.4g} points of dimension {dim} and the arrays that compute them, ~{per} bytes each",
+        "ask for fewer points (the default is 200)",
+    )
     return k
 
 

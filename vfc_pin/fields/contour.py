@@ -40,6 +40,7 @@ from . import _contour_inputs as _inputs
 from . import _spline
 from ._closest_point import ClosestPoint
 from ._contour_inputs import Speed
+from ._trace import point_count
 from .base import TaskField
 
 
@@ -421,7 +422,7 @@ class Contour(TaskField):
 
     def curve_points(self, n: int = 200) -> FloatArray:
         """(n, dim) points evenly spaced in arc length: [0, L) if closed, [0, L] if open."""
-        n = int(n)
+        n = point_count(n, self.dim)
         if n < 2:
             raise InputError(f"n must be at least 2, got {n}", "n")
         return self.track.evaluate(np.linspace(0.0, self.length, n, endpoint=not self.closed))

@@ -255,7 +255,7 @@ class ImplicitCurve3D(TaskField):
         s = self.start if start is None else vector(start, 3, "start", "(3,)")
         if s is None:
             raise InputError("curve_points needs a start point near the curve (give start=...)", "start")
-        return trace_closed_curve(self._constraint, self._tangent, s, point_count(n), ds, max_length)
+        return trace_closed_curve(self._constraint, self._tangent, s, point_count(n, 3), ds, max_length)
 
     def __repr__(self) -> str:
         """Surfaces and constants."""

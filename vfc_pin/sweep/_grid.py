@@ -11,9 +11,31 @@ from typing import Any
 
 import numpy as np
 
+from .._budget import check_memory
 from .._checks import describe
 from .._checks import seed as check_seed
 from ..exceptions import InputError
+
+#: memory [bytes] a sweep holds per grid point: the point, its job, its saved key, its outcome and
+#: its table row (~20 metrics), measured at ~5 KiB on the paper's runs, with room to spare
+POINT_BYTES = 8 * 2**10
+
+
+def check_points(count: int, argument: str = "grid", shown: str | None = None, largest: Any = None) -> None:
+    """Raise InputError unless a sweep of ``count`` points fits in memory (:data:`POINT_BYTES` each).
+
+    ``largest`` (budget [bytes] -> text) says what fits in terms of
+    ``argument``; by default "N points".
+    """
+    check_memory(
+        argument,
+        count,
+        count * POINT_BYTES,
+        largest or (lambda budget: f"{budget // POINT_BYTES} points fit"),
+        f"{count:.4g} runs of a sweep, ~{POINT_BYTES // 1024} KiB each for its point and its row",
+        "split the sweep into smaller ones (save= and resume= keep each one's table)",
+        shown=shown if shown is not None else f"{argument} of {count:.4g} points",
+    )
 
 
 def grid_points(grid: Mapping[str, Iterable[Any]] | Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -50,6 +72,10 @@ def grid_points(grid: Mapping[str, Iterable[Any]] | Sequence[Mapping[str, Any]])
             if not vals:
                 raise InputError(f"grid[{name!r}] is empty: the product would have no points", "grid")
             axes.append(vals)
+        sizes = [len(a) for a in axes]
+        check_points(
+            math.prod(sizes), "grid", f"grid of {' x '.join(map(str, sizes))} = {math.prod(sizes):.4g} points"
+        )
         return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*axes)]
     if not _is_list(grid):
         raise InputError(

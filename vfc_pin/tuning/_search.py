@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .._budget import check_memory
 from .._checks import FloatArray, gain_matrix
 from .._linalg import symmetric_from_upper
 from ..exceptions import InputError
@@ -118,6 +119,32 @@ def _check_int(x: Any, name: str, minimum: int) -> int:
     return int(x)
 
 
+def sample_bytes(robot: Robot) -> int:
+    """Memory [bytes] one sampled configuration of a search takes, with its mass matrix.
+
+    The configuration and its angles, each a NumPy array (~112 bytes of
+    header) before they are stacked, and the stacked (k, nq), (k, nv) and
+    (k, nv, nv) arrays with the ~8 (k, nv, nv) temporaries of the criteria.
+    """
+    nq, nv = robot.nq, robot.nv
+    return 2 * (112 + 8 * nq) + 2 * (112 + 8 * nv) + 8 * (nq + nv) + 8 * 8 * nv * nv + 64
+
+
+def _check_samples(robot: Robot, samples: Any) -> int:
+    """``samples`` random configurations: an integer >= 1 whose search fits in memory."""
+    samples = _check_int(samples, "samples", 1)
+    per = sample_bytes(robot)
+    check_memory(
+        "samples",
+        samples,
+        samples * per,
+        lambda budget: budget // per,
+        f"{samples:.3g} configurations of nq = {robot.nq} and their mass matrices, ~{per} bytes each",
+        "use fewer samples (the default is 2000)",
+    )
+    return samples
+
+
 def _rng(seed: Any) -> np.random.Generator:
     """A ``numpy.random.Generator`` as given, or seeded by an int >= 0."""
     if isinstance(seed, np.random.Generator):
@@ -178,7 +205,7 @@ class _Search:
 
     def __init__(self, robot: Robot, samples: Any, seed: Any, refine: Any) -> None:
         self.robot = _check_robot(robot)
-        samples = _check_int(samples, "samples", 1)
+        samples = _check_samples(self.robot, samples)
         self.refine = _check_int(refine, "refine", 0)
         rng = _rng(seed)
         self._set(np.stack([robot.random_configuration(rng) for _ in range(samples)]))

@@ -21,7 +21,7 @@ from .._checks import FloatArray, positive_scalar
 from ..exceptions import InputError
 from ..fields.base import JointField, TaskField
 from ..robot import Robot
-from ._search import _check_int, _check_robot, _rng
+from ._search import _check_int, _check_robot, _check_samples, _rng
 
 #: largest joint motion per Euler step of the flow [rad]
 FLOW_MAX_STEP = 0.02
@@ -166,7 +166,7 @@ def flow_region(
 def joint_range_region(robot: Robot, samples: int = 2000, seed: Any = 0) -> Region:
     """``samples`` seeded random configurations within the joint limits (±π where unbounded)."""
     robot = _check_robot(robot)
-    samples = _check_int(samples, "samples", 1)
+    samples = _check_samples(robot, samples)
     rng = _rng(seed)
     Q = np.stack([robot.random_configuration(rng) for _ in range(samples)])
     return Region(

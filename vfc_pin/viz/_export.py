@@ -11,7 +11,7 @@ import numpy as np
 from .._checks import FloatArray
 from .._files import atomic_write, output_path
 from ..exceptions import InputError
-from ._inputs import check_result, check_robot, overlays, rates, require_meshcat
+from ._inputs import check_frames, check_result, check_robot, overlays, rates, require_meshcat
 
 if TYPE_CHECKING:
     from ..result import SimulationResult
@@ -127,6 +127,7 @@ def record(
     robot = check_robot(robot)
     data = check_result(result, robot)
     speed, fps = rates(speed, fps)
+    check_frames(data[0], robot, speed, fps)
     require_meshcat("vfc_pin.viz.export_html")
     import meshcat
 

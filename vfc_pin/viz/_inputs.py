@@ -6,12 +6,14 @@ meshcat is not imported here; :func:`require_meshcat` only tries to.
 from __future__ import annotations
 
 import importlib
+import math
 import warnings
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._budget import check_memory, check_time
 from .._checks import FloatArray, describe, flag, floats, integer, positive_scalar
 from .._identity import kinematic_hash
 from ..exceptions import InputError, OptionalDependencyError
@@ -119,6 +121,24 @@ def overlays(
 
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise InputError(f"grid must be an integer >= 2 (arrows per side), got {grid!r}", "grid")
+    if flag(arrows, "arrows"):
+        g = int(grid)
+        check_memory(
+            "grid",
+            g,
+            g * g * ARROW_BYTES,
+            lambda budget: math.isqrt(budget // ARROW_BYTES),
+            f"{g} x {g} = {g * g:.4g} field arrows, ~{ARROW_BYTES // 1024} KiB each in the scene",
+            "use a smaller grid (the default is 15), or arrows=False",
+        )
+        check_time(
+            "grid",
+            g,
+            g * g * ARROW_SECONDS,
+            lambda seconds: math.isqrt(int(seconds / ARROW_SECONDS)),
+            f"{g} x {g} = {g * g:.4g} field arrows, ~{ARROW_SECONDS * 1e3:g} ms each",
+            "use a smaller grid (the default is 15), or arrows=False",
+        )
     if velocity_scale is not None:
         velocity_scale = positive_scalar(velocity_scale, "velocity_scale", "m per m/s")
     if colors is not None and not isinstance(colors, Mapping):
@@ -142,6 +162,49 @@ def overlays(
         colors={k: int(c) for k, c in cols.items()},
         tool_axis=bool(tool_axis),
     )
+
+
+#: memory [bytes] of one field arrow of the scene: its geometry, commands and text (~1.4 KiB measured)
+ARROW_BYTES = 2 * 2**10
+#: time [s] to build one field arrow (the field at its point, its geometry; ~1 ms measured)
+ARROW_SECONDS = 1e-3
+#: memory [bytes] of one animation frame, per animated node (a link or an overlay): its
+#: position, rotation and scale keys as Python objects, and their text (~2.2 KiB measured)
+FRAME_NODE_BYTES = 3 * 2**10
+#: time [s] of one animation frame per animated node (~0.27 ms measured)
+FRAME_NODE_SECONDS = 3e-4
+#: animated nodes besides the robot's joints: the trace, the velocity arrows, the tool axis, ...
+EXTRA_NODES = 8
+
+
+def check_frames(t: FloatArray, robot: Robot, speed: float, fps: float) -> int:
+    """The number of frames of an animation at ``fps``, after checking their memory and time.
+
+    Raises:
+        InputError: the frames need more memory than the budget of
+            :mod:`vfc_pin._budget`, or more time than its ``TIME_BUDGET``; the
+            message gives the largest ``fps`` that fits.
+    """
+    duration = float(t[-1] - t[0])
+    nodes = robot.model.njoints + EXTRA_NODES
+    per = 256 + 16 * robot.nq + nodes * FRAME_NODE_BYTES
+    per_s = nodes * FRAME_NODE_SECONDS
+    frames = math.floor(min(duration / speed * fps, 1e300) + 1e-9) + 1
+
+    def largest(most: float) -> str:
+        if duration <= 0:
+            return f"{int(most)} frames fit"
+        return f"fps = {max(most - 1, 0) * speed / duration:.4g} fits ({int(most)} frames)"
+
+    what = f"{frames:.4g} frames of a {duration:g} s run at speed = {speed:g}"
+    hint = "use a lower fps (the default is 30) or a higher speed"
+    check_memory(
+        "fps", fps, frames * per, lambda b: largest(b // per), f"{what}, ~{per / 1024:.3g} KiB each", hint
+    )
+    check_time(
+        "fps", fps, frames * per_s, lambda s: largest(s // per_s), f"{what}, ~{per_s * 1e3:.2g} ms each", hint
+    )
+    return int(frames)
 
 
 def rates(speed: Any, fps: Any) -> tuple[float, float]:

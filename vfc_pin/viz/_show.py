@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._export import draw_result
-from ._inputs import check_result, check_robot, overlays, rates, require_meshcat
+from ._inputs import check_frames, check_result, check_robot, overlays, rates, require_meshcat
 
 if TYPE_CHECKING:
     from ..result import SimulationResult
@@ -128,6 +128,7 @@ def replay(
     robot = check_robot(robot)
     data = check_result(result, robot)
     speed, fps = rates(speed, fps)
+    check_frames(data[0], robot, speed, fps)
     require_meshcat("vfc_pin.viz.replay")
     from ._live import LiveViewer, server
     from ._overlays import split_field

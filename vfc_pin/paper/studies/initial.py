@@ -12,6 +12,7 @@ import numpy as np
 from ..._checks import integer, positive_scalar
 from ...exceptions import InputError
 from ...robot import paper_arm
+from ...sweep._grid import POINT_BYTES, check_points
 from ..setup import DURATION, Q0_DEG, XIS, paper_run
 from ..setup import circle as paper_circle
 from ._shared import (
@@ -80,6 +81,12 @@ def initial_study(
     import pandas as pd
 
     n = integer(n, "n", 1, " (grid points per joint)")
+    check_points(
+        n * n,
+        "n",
+        f"n = {n} ({n} x {n} = {n * n:.4g} points)",
+        lambda budget: f"n = {math.isqrt(budget // POINT_BYTES)} fits",
+    )
     r1, r2 = values(q1_range, "q1_range", "deg", None), values(q2_range, "q2_range", "deg", None)
     for r, nm in ((r1, "q1_range"), (r2, "q2_range")):
         if len(r) != 2 or not r[0] < r[1]:
