@@ -40,3 +40,17 @@ def logged(a, log):
 
 def ran(log):
     return [int(x) for x in Path(log).read_text().split()] if Path(log).exists() else []
+
+
+def soak(i, hung=(), fail_every=20, duration=0.25):
+    """Point i of the soak sweep: hangs if i is in ``hung``, raises if i % fail_every == 7, else a short run.
+
+    The run is the paper's experiment, ``duration`` [s] of it, with ξ set by i (so rows differ).
+    """
+    if i in hung:
+        time.sleep(10**6)
+    if i % fail_every == 7:
+        raise RuntimeError(f"injected failure at point {i}")
+    from vfc_pin.paper.setup import paper_run
+
+    return paper_run(xi=0.02 + 0.001 * (i % 40), duration=duration)

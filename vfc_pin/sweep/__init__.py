@@ -74,6 +74,13 @@ if TYPE_CHECKING:
 #: curve, ``diverged_time`` of one that did not diverge) and distances to a curve a field lacks.
 NAN_MEANS_NONE = _run.NAN_MEANS_NONE
 
+#: ``timeout="auto"``: a run may take this many times the slowest finished run of the sweep,
+AUTO_TIMEOUT_FACTOR = _run.AUTO_TIMEOUT_FACTOR
+#: and at least this long [s],
+AUTO_TIMEOUT_MIN = _run.AUTO_TIMEOUT_MIN
+#: and, until a run has finished, this long [s].
+AUTO_TIMEOUT_FIRST = _run.AUTO_TIMEOUT_FIRST
+
 
 def _accepts_seed(make_run: Callable[..., Any]) -> bool:
     try:
@@ -132,7 +139,7 @@ def sweep(
     reach_tol: float = 2e-3,
     progress: bool | None = None,
     save: str | os.PathLike[str] | None = None,
-    timeout: float | None = None,
+    timeout: float | str | None = "auto",
     resume: bool = False,
 ) -> pd.DataFrame:
     """Run ``make_run(**point)`` for every point of ``grid`` and tabulate the results.
@@ -176,8 +183,16 @@ def sweep(
             ``stem.parquet`` when pyarrow is installed, see
             :func:`save_table`) at the end, or when the sweep is interrupted.
             The folder is created and checked writable before any run.
-        timeout: [s] per run, or None. A run that exceeds it becomes a row with
-            ``timed_out`` True and an ``error`` saying so. In local processes
+        timeout: [s] per run, ``"auto"`` (the default) or None (no limit: a
+            run that hangs holds the sweep for ever). ``"auto"`` derives the
+            limit from the sweep's own runs: a run may take
+            :data:`AUTO_TIMEOUT_FACTOR` (10) times the slowest run finished so
+            far (resumed ones included), and at least :data:`AUTO_TIMEOUT_MIN`
+            (10 s); until a run has finished, :data:`AUTO_TIMEOUT_FIRST`
+            (1 h). On Dask or your own executor, whose runs are all handed out
+            at once, ``"auto"`` is that first limit. A run that exceeds its
+            limit becomes a row with ``timed_out`` True and an ``error``
+            saying so (``resume=True`` runs it again). In local processes
             its worker is killed (even inside compiled code) and replaced;
             serially, in this process's main thread, SIGALRM interrupts it
             (Python code; a call into compiled code is interrupted when it
@@ -235,7 +250,14 @@ def sweep(
     seed = check_seed(seed)
     transient = None if transient is None else positive_scalar(transient, "transient", "s", allow_zero=True)
     reach_tol = positive_scalar(reach_tol, "reach_tol", "m")
-    timeout = None if timeout is None else positive_scalar(timeout, "timeout", "s")
+    auto: _run.AutoTimeout | None = None
+    if isinstance(timeout, str):
+        if timeout != "auto":
+            raise InputError(
+                f"timeout must be a number of seconds, 'auto' or None, got {timeout!r}", "timeout"
+            )
+    elif timeout is not None:
+        timeout = positive_scalar(timeout, "timeout", "s")
     if not isinstance(resume, (bool, np.bool_)):
         raise InputError(f"resume must be True or False, got {describe(resume)}", "resume")
     if resume and save is None:
@@ -252,7 +274,7 @@ def sweep(
             seeds.append(None)
         jobs.append(_Job(i, kwargs))
     _check_signature(make_run, jobs)
-    args: RunArgs = (transient, reach_tol, timeout)
+    fixed = None if isinstance(timeout, str) else timeout  # "auto": chosen per run below
 
     backend, label, workers, context = _backend(executor, max_workers, mp_context, len(jobs))
     if backend in ("processes", "dask") or (
@@ -271,10 +293,19 @@ def sweep(
                 results[i] = journal.kept[k]
     resumed = len(results)
     todo = [job for job in jobs if job.index not in results]
+    if timeout == "auto":
+        auto = _run.AutoTimeout(list(results.values()))
+        if backend in ("dask", "executor"):  # every run is handed out at once: the first limit
+            fixed, auto = _run.AUTO_TIMEOUT_FIRST, None
+    args: RunArgs = (transient, reach_tol, fixed)
 
     bar = _Progress(len(todo), progress, "sweep")
 
     def record(index: int, out: dict[str, Any]) -> None:
+        if auto is not None:
+            if out.get("timed_out"):
+                out = {**out, "error": out["error"] + auto.explain()}
+            auto.observe(out)
         results[index] = out
         if journal is not None:
             journal.add(keys[index], out)
@@ -291,9 +322,9 @@ def sweep(
         if not todo:
             pass
         elif backend == "serial":
-            _run_serial(make_run, todo, args, record)
+            _run_serial(make_run, todo, args, record, auto)
         elif backend == "processes":
-            _run_pool(make_run, todo, args, record, min(workers, len(todo)), context)
+            _run_pool(make_run, todo, args, record, min(workers, len(todo)), context, auto)
         elif backend == "dask":
             _run_dask(executor, make_run, todo, args, record)
         else:
@@ -330,4 +361,13 @@ def sweep(
     return table
 
 
-__all__ = ["NAN_MEANS_NONE", "grid_points", "point_seed", "save_table", "sweep"]
+__all__ = [
+    "AUTO_TIMEOUT_FACTOR",
+    "AUTO_TIMEOUT_FIRST",
+    "AUTO_TIMEOUT_MIN",
+    "NAN_MEANS_NONE",
+    "grid_points",
+    "point_seed",
+    "save_table",
+    "sweep",
+]

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._checks import describe
 from ..exceptions import InputError, OptionalDependencyError
-from ._run import Record, RunArgs, _infra_error, _Job, _run_point
+from ._run import AutoTimeout, Record, RunArgs, _infra_error, _Job, _run_point
 
 _DASK_SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")
 
@@ -112,9 +112,17 @@ def _check_picklable(make_run: Callable[..., Any], points: list[dict[str, Any]],
             ) from exc
 
 
-def _run_serial(make_run: Callable[..., Any], jobs: list[_Job], args: RunArgs, record: Record) -> None:
+def _run_serial(
+    make_run: Callable[..., Any],
+    jobs: list[_Job],
+    args: RunArgs,
+    record: Record,
+    auto: AutoTimeout | None = None,
+) -> None:
+    transient, reach_tol, timeout = args
     for job in jobs:
-        record(job.index, _run_point(make_run, job.kwargs, *args))
+        limit = auto.limit() if auto is not None else timeout
+        record(job.index, _run_point(make_run, job.kwargs, transient, reach_tol, limit))
 
 
 def _run_executor(

@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from ..exceptions import WorkerError
-from ._run import Record, RunArgs, _infra_error, _Job, _run_point, _timed_out
+from ._run import AutoTimeout, Record, RunArgs, _infra_error, _Job, _run_point, _timed_out
 
 #: Modules the forkserver imports before forking workers (saves each worker ~1 s of imports).
 _PRELOAD = ("vfc_pin", "vfc_pin.paper.studies", "yourdfpy", "pandas")
@@ -87,6 +87,7 @@ def _run_pool(
     record: Record,
     max_workers: int,
     context: str,
+    auto: AutoTimeout | None = None,
 ) -> None:
     """In local worker processes that this function starts, watches and kills.
 
@@ -94,9 +95,11 @@ def _run_pool(
     worker that dies (a crash in compiled code) costs only its point, and a
     point that exceeds ``timeout`` has its worker killed (even if it hangs in
     compiled code) and replaced. Workers are daemons and ignore SIGINT: a
-    Ctrl-C reaches the parent, which kills them all.
+    Ctrl-C reaches the parent, which kills them all. With ``auto``
+    (``timeout="auto"``) the limit is asked of it at every turn, so it grows
+    as slower runs finish.
     """
-    transient, reach_tol, timeout = args
+    transient, reach_tol, fixed_timeout = args
     ctx = mp.get_context(context)
     if context == "forkserver":
         # Workers fork from a server that has already imported these (once per
@@ -135,6 +138,7 @@ def _run_pool(
                         continue
                     w.job, w.t0 = job, time.monotonic()
             wait_for = None
+            timeout = auto.limit() if auto is not None else fixed_timeout
             if timeout is not None:
                 now = time.monotonic()
                 left = [w.t0 + timeout - now for w in workers if w.job is not None]
@@ -168,6 +172,7 @@ def _run_pool(
                     failed_starts += 1
                     if failed_starts >= max(2, min(max_workers, len(pending))):
                         give_up(RuntimeError(_STARTUP_FAILURE))
+            timeout = auto.limit() if auto is not None else fixed_timeout
             if timeout is not None:
                 now = time.monotonic()
                 for w in list(workers):

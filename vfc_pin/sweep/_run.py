@@ -117,6 +117,51 @@ def _not_ok(metrics: dict[str, Any]) -> str:
     return ""
 
 
+#: ``timeout="auto"``: a run may take this many times the slowest finished run of the sweep ...
+AUTO_TIMEOUT_FACTOR = 10.0
+#: ... and at least this long [s] (runs of a few ms jitter by more than 10x) ...
+AUTO_TIMEOUT_MIN = 10.0
+#: ... and, until a run has finished (nothing to compare with), this long [s]
+AUTO_TIMEOUT_FIRST = 3600.0
+
+
+class AutoTimeout:
+    """``timeout="auto"``: the limit of a run, from the wall times of the runs finished so far.
+
+    ``max(AUTO_TIMEOUT_MIN, AUTO_TIMEOUT_FACTOR * slowest)``, where slowest is
+    the longest wall time [s] of the runs that returned (or diverged), those
+    resumed from a saved table included; :data:`AUTO_TIMEOUT_FIRST` until one
+    has. A run that raises, or times out, does not move the limit.
+    """
+
+    def __init__(self, finished: list[dict[str, Any]]) -> None:
+        self.slowest: float | None = None
+        for out in finished:
+            self.observe(out)
+
+    def observe(self, out: Mapping[str, Any]) -> None:
+        """Take a finished run's wall time into account."""
+        wall = out.get("wall_time")
+        if out.get("ran") and isinstance(wall, float) and math.isfinite(wall):
+            self.slowest = wall if self.slowest is None else max(self.slowest, wall)
+
+    def limit(self) -> float:
+        """The limit [s] of a run that starts now."""
+        if self.slowest is None:
+            return AUTO_TIMEOUT_FIRST
+        return max(AUTO_TIMEOUT_MIN, AUTO_TIMEOUT_FACTOR * self.slowest)
+
+    def explain(self) -> str:
+        """What the error of a run that timed out adds: where its limit came from."""
+        rule = (
+            f"no run had finished yet (then the limit is {AUTO_TIMEOUT_FIRST:g} s)"
+            if self.slowest is None
+            else f"{AUTO_TIMEOUT_FACTOR:g} x the slowest finished run, {self.slowest:.3g} s, and at least "
+            f"{AUTO_TIMEOUT_MIN:g} s"
+        )
+        return f" (timeout='auto': {rule}; pass timeout=seconds to set it, or None for no limit)"
+
+
 def _timed_out(timeout: float, how: str) -> dict[str, Any]:
     return {
         "metrics": {},
