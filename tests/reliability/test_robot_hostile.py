@@ -12,7 +12,7 @@ import pytest
 
 import vfc_pin as vfc
 from vfc_pin import _description
-from vfc_pin.exceptions import InputError, MJCFError, URDFError, URDFNotFoundError
+from vfc_pin.exceptions import InputError, MJCFError, NonFiniteError, URDFError, URDFNotFoundError
 
 from ..test_mjcf import PAPER_MJCF, _mjcf
 from .test_robot_faults import arm, link, load
@@ -467,3 +467,35 @@ def test_a_huge_payload_is_refused():
     with pytest.raises(InputError, match="more than MAX_INERTIA"):
         vfc.paper_arm().with_payload(1e151)
     assert vfc.paper_arm().with_payload(1e3).nv == 2
+
+
+# --------------------------------------------------------------- #31: the robot's remaining public methods
+def test_a_start_beyond_the_joint_limits_is_refused_naming_the_joint():
+    arm = vfc.paper_arm()
+    jf = vfc.fields.task_to_joint(vfc.fields.PaperCircle(), arm)
+    ctrl = vfc.control.RobustVFC(jf, np.diag([3.0, 0.2]), check_gains=False)
+    for q0, i, joint in (([10.0, 0.0], 0, "shoulder"), ([0.5, -3.5], 1, "elbow")):
+        with pytest.raises(InputError, match=rf"q0\[{i}\] = .* is beyond joint '{joint}''s limits"):
+            vfc.simulate(arm, ctrl, q0, duration=0.01)
+    assert len(vfc.simulate(arm, ctrl, [-np.pi, 1.0], duration=0.01)) == 4  # on a limit: accepted
+
+
+@pytest.mark.parametrize("bad", ["5", "1.5", b"2", None, [1.0, "x"]])
+def test_friction_given_as_text_is_never_coerced(bad):
+    arm = vfc.paper_arm()
+    if bad is None:  # None keeps the current values
+        assert np.array_equal(arm.with_friction(coulomb=bad).coulomb_friction, arm.coulomb_friction)
+        return
+    with pytest.raises(InputError, match="coulomb must be"):
+        arm.with_friction(coulomb=bad)
+
+
+@pytest.mark.parametrize("tau", [[1e308, 1e308], [1e308, -1e308], [1e200, 0.0]])
+def test_forward_dynamics_that_overflows_is_an_error_not_nan(tau):
+    arm = vfc.paper_arm()
+    try:
+        a = arm.forward_dynamics([0.1, 0.2], [0.0, 0.0], tau)
+    except NonFiniteError as exc:
+        assert "forward_dynamics overflows" in str(exc)
+    else:
+        assert np.all(np.isfinite(a))

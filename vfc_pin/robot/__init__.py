@@ -40,7 +40,7 @@ from .._checks import (
 from .._compiled import law
 from .._description import RobotDescription
 from .._linalg import symmetric_from_upper
-from ..exceptions import FrameNotFoundError, InputError, URDFError, URDFNotFoundError
+from ..exceptions import FrameNotFoundError, InputError, NonFiniteError, URDFError, URDFNotFoundError
 from ._inputs import MAX_INERTIA, _frame_id, _inertia_problem, _is_vec, _parse_task_axes
 from ._loaders import RobotLoaders
 
@@ -256,6 +256,32 @@ class Robot(RobotLoaders):
         """Return q as a checked (nq,) float array."""
         return vector(q, self.nq, name, "(nq,)")
 
+    def check_within_limits(self, q: FloatArray, name: str = "q0") -> None:
+        """Raise InputError naming the joint if a coordinate of q lies beyond the model's position limits.
+
+        The limits are the URDF's ``<limit lower upper>`` (Pinocchio's
+        ``lowerPositionLimit`` / ``upperPositionLimit``); a small tolerance
+        (1e-9 of the range) lets a configuration on a limit pass.
+        """
+        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        tol = 1e-9 * np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+        bad = np.flatnonzero((q < lo - tol) | (q > hi + tol))
+        if bad.size:
+            i = int(bad[0])
+            joint = next(
+                (
+                    self.model.names[j]
+                    for j in range(1, self.model.njoints)
+                    if self.model.idx_qs[j] <= i < self.model.idx_qs[j] + self.model.nqs[j]
+                ),
+                "?",
+            )
+            raise InputError(
+                f"{name}[{i}] = {q[i]:g} is beyond joint {joint!r}'s limits [{lo[i]:g}, {hi[i]:g}] (the "
+                "URDF's <limit lower upper>); the simulated arm has no joint stops",
+                name,
+            )
+
     def check_v(self, v: Any, name: str = "v") -> FloatArray:
         """Return v as a checked (nv,) float array."""
         return vector(v, self.nv, name, "(nv,)")
@@ -283,10 +309,21 @@ class Robot(RobotLoaders):
         return np.array(pin.nonLinearEffects(self.model, self.data, q, v), copy=True)
 
     def forward_dynamics(self, q: Any, v: Any, tau: Any) -> FloatArray:
-        """q̈ = M⁻¹(τ − C v − g) by Pinocchio's ABA, (nv,) [rad/s^2]."""
+        """q̈ = M⁻¹(τ − C v − g) by Pinocchio's ABA, (nv,) [rad/s^2].
+
+        Raises:
+            NonFiniteError: q̈ overflows (a torque or speed beyond what float64 carries through ABA).
+        """
         q, v = self.check_q(q), self.check_v(v)
         tau = vector(tau, self.nv, "tau", "(nv,)")
-        return np.array(pin.aba(self.model, self.data, q, v, tau), copy=True)
+        a = np.array(pin.aba(self.model, self.data, q, v, tau), copy=True)
+        if not np.isfinite(a).all():
+            raise NonFiniteError(
+                f"forward_dynamics overflows at q = {q.tolist()}, v = {v.tolist()}, tau = {tau.tolist()}: "
+                f"q̈ = {a.tolist()}",
+                "tau",
+            )
+        return a
 
     def friction_torque(self, v: Any, coulomb_width: float = COULOMB_WIDTH) -> FloatArray:
         """Joint friction τ_f = F_v v + F_c tanh(v / v_s) from the URDF, (nv,) [N m].
@@ -500,13 +537,7 @@ class Robot(RobotLoaders):
             if given is None:
                 values[name] = current.copy()
                 continue
-            if np.ndim(given) == 0:  # one value for every joint
-                try:
-                    given = np.full(self.nv, float(given))
-                except (TypeError, ValueError) as exc:
-                    msg = f"{name} must be a number or an (nv,) array, got {given!r}"
-                    raise InputError(msg, name) from exc
-            x = vector(given, self.nv, name, "(nv,), one per joint")
+            x = per_joint(given, self.nv, name, "friction coefficients, one per joint")  # text is refused
             if np.any(x < 0.0):
                 raise InputError(f"{name} must be >= 0 (a friction coefficient), got {x.tolist()}", name)
             values[name] = x

@@ -209,6 +209,7 @@ def simulate(
         )
     duration = positive_scalar(duration, "duration", "s")
     q = plant.check_q(q0, "q0").copy()
+    plant.check_within_limits(q, "q0")
     v = np.zeros(plant.nv) if v0 is None else plant.check_v(v0, "v0").copy()
     fmodel = friction_model(friction)
     if fmodel == "invalid":
