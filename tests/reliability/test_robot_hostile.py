@@ -477,7 +477,7 @@ def test_a_start_beyond_the_joint_limits_is_refused_naming_the_joint():
     for q0, i, joint in (([10.0, 0.0], 0, "shoulder"), ([0.5, -3.5], 1, "elbow")):
         with pytest.raises(InputError, match=rf"q0\[{i}\] = .* is beyond joint '{joint}''s limits"):
             vfc.simulate(arm, ctrl, q0, duration=0.01)
-    assert len(vfc.simulate(arm, ctrl, [-np.pi, 1.0], duration=0.01)) == 4  # on a limit: accepted
+    assert not vfc.simulate(arm, ctrl, [-np.pi, 1.0], duration=0.01).diverged  # on a limit: accepted
 
 
 @pytest.mark.parametrize("bad", ["5", "1.5", b"2", None, [1.0, "x"]])
