@@ -264,6 +264,24 @@ def _converted_joint_velocity(
     return np.ascontiguousarray(a), np.ascontiguousarray(b)
 
 
+def finite_point(field: Any, x: Any, name: str = "y") -> None:
+    """Raise NonFiniteError naming the field if the point x (a float array) has NaN or infinity in it.
+
+    The built-in fields' bodies call it first, so that a NaN never passes
+    through their public ``velocity_and_jacobian`` / ``velocity_and_rate``
+    (one correctly rounded sum, ~0.3 µs; a sum that overflows counts as not
+    finite: no arm reaches 1e308 m).
+    """
+    try:
+        ok = math.isfinite(math.fsum(np.ravel(x)))
+    except (OverflowError, ValueError):  # inf + ... or inf − inf
+        ok = False
+    if not ok:
+        raise NonFiniteError(
+            f"{type(field).__name__}: {name} must be finite, got {np.asarray(x).tolist()}", name
+        )
+
+
 def not_finite(field: TaskField, y: FloatArray, nu: FloatArray, Dnu: FloatArray) -> NonFiniteError:
     """The error for a task field whose ν or Dν at y is not finite (raised by the mappings)."""
     return NonFiniteError(

@@ -12,7 +12,7 @@ from .._checks import FloatArray, flag, positive_scalar, real, vector
 from .._checks import semi_axes as checked_semi_axes
 from ..exceptions import InputError
 from ._trace import point_count, trace_closed_curve
-from .base import TaskField
+from .base import TaskField, finite_point
 
 _R = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90°: R∇f is tangent, counter-clockwise
 
@@ -156,6 +156,7 @@ class ImplicitCurve2D(TaskField):
     # ------------------------------------------------------------ the field
     def velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ν [m/s], Dν [1/s]) of (28) for the curve f = 0 at y [m]; see :meth:`velocity_and_jacobian2`."""
+        finite_point(self, y)
         n0, n1, d00, d01, d10, d11 = self.velocity_and_jacobian2(float(y[0]), float(y[1]))
         return np.array((n0, n1)), np.array((d00, d01, d10, d11)).reshape(2, 2)
 
@@ -167,7 +168,7 @@ class ImplicitCurve2D(TaskField):
         Dk = −(k²/k0)(‖∇f‖ sign(f) ∇f + |f| D‖∇f‖), Dc = c(−μ sign(f) ∇f −
         D‖∇f‖/‖∇f‖), D‖∇f‖ = H∇f/‖∇f‖ and sign(0) = 0 (the kink of |f|).
         The field's one body, in scalar arithmetic: it runs once per controller
-        sample (the two-joint engine calls it directly for this exact class).
+        sample.
         """
         f, g1, g2, h11, h12, h22 = self.surface(y0, y1)
         n = max(math.sqrt(g1 * g1 + g2 * g2), 1e-12)

@@ -12,7 +12,7 @@ from .._checks import FloatArray, flag, positive_scalar, real, rows, vector
 from .._checks import semi_axes as checked_semi_axes
 from ..exceptions import InputError
 from ._trace import point_count, trace_closed_curve
-from .base import TaskField
+from .base import TaskField, finite_point
 from .implicit_curve_2d import _H_GRAD, _H_HESS_FROM_F, _H_HESS_FROM_GRAD, _array, _scalar
 
 
@@ -169,6 +169,7 @@ class ImplicitCurve3D(TaskField):
         Dν = ∇f1 w1ᵀ + ∇f2 w2ᵀ + t Dcᵀ + (−k1 f1 I − cσ[∇f2]×) H1 + (−k2 f2 I + cσ[∇f1]×) H2.
         Scalar arithmetic on 3-tuples: this runs once per controller sample.
         """
+        finite_point(self, y)
         f1, f2, (ax, ay, az), (bx, by, bz), H1, H2 = self.surfaces(y)  # a = ∇f1, b = ∇f2
         (A00, A01, A02), (A10, A11, A12), (A20, A21, A22) = H1
         (B00, B01, B02), (B10, B11, B12), (B20, B21, B22) = H2

@@ -10,7 +10,7 @@ import pinocchio as pin
 from .._checks import FloatArray, gain_matrix, vector
 from .._checks import robot as check_robot
 from .._linalg import diagonal_or_none
-from .base import JointField
+from .base import JointField, finite_point
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -45,6 +45,8 @@ class JointPointAttractor(JointField):
 
     def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ϑ = K_ϑ(q_d − q) [rad/s], β = Dϑ·v = −K_ϑ v [rad/s²]); on a manifold q_d ⊖ q and its Jacobian."""
+        finite_point(self, q, "q")
+        finite_point(self, v, "v")
         if self._manifold:
             assert self.robot is not None
             model = self.robot.model

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._checks import FloatArray, positive_scalar, vector
 from ..exceptions import InputError
-from .base import TaskField
+from .base import TaskField, finite_point
 from .orientation import FixedOrientation, OrientationField, rotation_matrix
 
 #: the priorities :class:`PoseField` accepts
@@ -94,6 +94,8 @@ class PoseField:
         Dξ maps the frame's twist (ẏ, ω) to ξ̇: [[Dν, 0], Dω_d]. The field's
         one body; inputs unchecked (the mapping calls it once per sample).
         """
+        finite_point(self, y)
+        finite_point(self, R, "R")
         nu, Dnu = self.position.velocity_and_jacobian(y)
         omega, Domega = self.orientation.angular_velocity_and_jacobian(R, y, nu, Dnu)
         xi = np.concatenate([nu, omega])

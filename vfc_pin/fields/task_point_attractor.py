@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, gain_matrix, positive_scalar, vector
-from .base import TaskField
+from .base import TaskField, finite_point
 
 
 class TaskPointAttractor(TaskField):
@@ -31,6 +31,7 @@ class TaskPointAttractor(TaskField):
 
     def velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ν [m/s], Dν [1/s]) at y [m] (class docstring)."""
+        finite_point(self, y)
         u = self.K @ (self.y_d - y)
         Du = -self.K
         if self.max_speed is None:
