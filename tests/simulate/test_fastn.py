@@ -12,7 +12,6 @@ from vfc_pin.exceptions import InputError, NonFiniteError
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 from vfc_pin.simulate import fastn
 from vfc_pin.simulate.plant import Plant
-from vfc_pin.simulate.sensors import Sensors
 
 from .. import oracles
 from .test_engines import _assert_close
@@ -347,9 +346,7 @@ def test_what_fastn_does_not_copy_runs_on_the_reference_loop(ur5f) -> None:
         _assert_close(a, b)
         with pytest.raises(InputError, match=f"engine 'fastn' cannot run.*{why[name]}"):
             vfc.simulate(ur5f, ctrl, UR5_Q0, duration=0.01, progress=False, engine="fastn", **opts)
-    model = Plant(ur5f, True, 0.02)
-    sensors = Sensors(ur5f, None, None, "true", 0, 0.002)
-    assert fastn.unsupported(ur5f, RobustVFC(jf, Mbar=Mbar, sample_time=0.002), sensors, model) is None
+    assert fastn.unsupported(RobustVFC(jf, Mbar=Mbar, sample_time=0.002)) is None
     # a callable M̄(q) runs on the compiled loop too, and gives the reference's samples
     make = lambda: RobustVFC(jf, Mbar=lambda q: np.diag(Mbar), sample_time=0.002)  # noqa: E731
     (a, _), (b, _) = _both(ur5f, make, UR5_Q0, duration=0.3, friction=True)

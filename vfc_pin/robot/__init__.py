@@ -30,6 +30,7 @@ from .._checks import (
     FloatArray,
     describe,
     fast_vector,
+    floats,
     matrix,
     names,
     per_joint,
@@ -537,7 +538,9 @@ class Robot(RobotLoaders):
             if given is None:
                 values[name] = current.copy()
                 continue
-            x = per_joint(given, self.nv, name, "friction coefficients, one per joint")  # text is refused
+            a = floats(given, name, "a number or an (nv,) array")  # text or complex: refused, never coerced
+            a = np.full(self.nv, float(a)) if a.ndim == 0 else a
+            x = vector(a, self.nv, name, "(nv,), one per joint")
             if np.any(x < 0.0):
                 raise InputError(f"{name} must be >= 0 (a friction coefficient), got {x.tolist()}", name)
             values[name] = x

@@ -15,19 +15,20 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .._checks import positive_scalar, same_dims
+from .._checks import FloatArray, flag, positive_scalar, same_dims
 from ..control.base import Controller
 from ..control.saturation import check_limits
 from ..exceptions import InputError, SimulationDiverged, VfcWarning
 from ..result import SimulationResult
 from ..robot import COULOMB_WIDTH, Robot
 from . import budget, fastn
+from .loop import Trace, run_reference
 from .loop import actuator_lag as actuator_lag_fn
-from .loop import run_reference
 from .plant import FRICTION_MODELS, Plant, friction_model
 from .recorder import assemble, progress_bar
 from .sensors import Sensors
@@ -39,7 +40,7 @@ RETIRED_ENGINES = {"fast2": "fastn"}
 #: the ``engine_options`` of ``engine="mujoco"`` (keywords of :class:`~vfc_pin.simulate.mujoco.MujocoPlant`)
 MUJOCO_OPTIONS = ("integrator", "timestep", "joint_limits", "contacts")
 
-__all__ = ["ENGINES", "simulate"]
+__all__ = ["ENGINES", "Options", "check_options", "simulate"]
 
 
 def simulate(
@@ -190,6 +191,91 @@ def simulate(
         ``info`` records the options (``friction_model``: None, "coulomb" or
         "smooth"), the RK4 steps taken, the friction events and the wall time.
     """
+    opts = check_options(
+        plant,
+        controller,
+        q0,
+        v0,
+        duration,
+        sample_time,
+        friction=friction,
+        coulomb_width=coulomb_width,
+        torque_limits=torque_limits,
+        encoder_counts=encoder_counts,
+        velocity=velocity,
+        noise_std=noise_std,
+        seed=seed,
+        substeps=substeps,
+        divergence_speed=divergence_speed,
+        raise_on_divergence=raise_on_divergence,
+        progress=progress,
+        engine=engine,
+        engine_options=engine_options,
+        disturbance=disturbance,
+        actuator_lag=actuator_lag,
+    )
+    sensors = Sensors(plant, encoder_counts, noise_std, velocity, seed, opts.Ts)
+    chosen, model, advance, engine_info = _engine(opts, sensors)
+    tr, wall = _run(opts, chosen, model, advance, sensors)
+    return _record(opts, tr, chosen, model, engine_info, wall)
+
+
+@dataclass(frozen=True)
+class Options:
+    """The arguments of :func:`simulate`, checked once (see its docstring for each)."""
+
+    plant: Robot
+    controller: Controller
+    q0: FloatArray
+    v0: FloatArray
+    Ts: float
+    N: int
+    friction: bool | str
+    fmodel: str | None
+    width: float
+    limits: FloatArray | None
+    encoder_counts: Any
+    velocity: str
+    noise_std: Any
+    seed: int | None
+    substeps: int | None
+    divergence_speed: float
+    raise_on_divergence: bool
+    progress: bool | None
+    engine: str
+    engine_options: Mapping[str, Any] | None
+    disturbance: Callable[[float], Any] | None
+    lag_time: float | None
+
+
+def check_options(
+    plant: Any,
+    controller: Any,
+    q0: Any,
+    v0: Any,
+    duration: Any,
+    sample_time: Any,
+    *,
+    friction: Any,
+    coulomb_width: Any,
+    torque_limits: Any,
+    encoder_counts: Any,
+    velocity: Any,
+    noise_std: Any,
+    seed: Any,
+    substeps: Any,
+    divergence_speed: Any,
+    raise_on_divergence: Any,
+    progress: Any,
+    engine: Any,
+    engine_options: Any,
+    disturbance: Any,
+    actuator_lag: Any,
+) -> Options:
+    """Every argument of :func:`simulate` checked, and the run's size planned, before any work.
+
+    (The sensors' arguments are checked by :class:`~vfc_pin.simulate.sensors.Sensors`.)
+    """
     if not isinstance(plant, Robot):
         raise InputError(f"plant must be a vfc_pin.Robot, got {type(plant).__name__}", "plant")
     if not isinstance(controller, Controller):
@@ -246,7 +332,7 @@ def simulate(
             f"{RETIRED_ENGINES[engine]!r} runs the laws' one bodies, as fast; use engine="
             f"{RETIRED_ENGINES[engine]!r} (or 'auto')",
             FutureWarning,
-            stacklevel=2,
+            stacklevel=4,
         )
         engine = RETIRED_ENGINES[engine]
     if disturbance is not None and not callable(disturbance):
@@ -256,123 +342,142 @@ def simulate(
             "disturbance",
         )
     lag_time = None if actuator_lag is None else positive_scalar(actuator_lag, "actuator_lag", "s")
+    substeps = None if substeps is None else int(substeps)
     N = budget.plan(duration, Ts, plant.nq, plant.nv, plant.task_dim, substeps)  # it fits, before any work
-    sensors = Sensors(plant, encoder_counts, noise_std, velocity, seed, Ts)
-    engine_info: dict[str, Any] = {}
-    model: Plant | None = None
-    advance: Callable[..., Any] | None
-    if engine == "mujoco":
+    return Options(
+        plant,
+        controller,
+        q,
+        v,
+        Ts,
+        N,
+        friction,
+        fmodel,
+        width,
+        limits,
+        encoder_counts,
+        velocity,
+        noise_std,
+        seed,
+        substeps,
+        divergence_speed,
+        flag(raise_on_divergence, "raise_on_divergence"),
+        progress,
+        engine,
+        engine_options,
+        disturbance,
+        lag_time,
+    )
+
+
+def _engine(opts: Options, sensors: Sensors) -> tuple[str, Plant | None, Any, dict[str, Any]]:
+    """(the engine, the plant model or None for MuJoCo, MuJoCo's advancer or None, MuJoCo's info)."""
+    plant, fmodel, substeps = opts.plant, opts.fmodel, opts.substeps
+    if opts.engine == "mujoco":
         if fmodel == "smooth":
             raise InputError(
                 "friction='smooth' is this package's tanh plant; engine='mujoco' has MuJoCo's own dry "
                 "friction (friction=True)",
                 "friction",
             )
-        _warn_plant(plant, None, friction, fmodel, substeps)
-        advance, engine_info = _mujoco_plant(plant, Ts, fmodel is not None, substeps, engine_options)
-        chosen = "mujoco"
-    else:
-        if engine_options:
-            raise InputError(
-                f"engine_options are for engine='mujoco', got {dict(engine_options)!r} for engine={engine!r}",
-                "engine_options",
-            )
-        model = Plant(plant, fmodel, width)
-        model.plan(Ts, substeps)
-        _warn_plant(plant, model, friction, fmodel, substeps)
-        chosen = _choose(engine, plant, controller, sensors, model, disturbance, lag_time)
-        advance = model.advancer() if chosen == "reference" else None
+        _warn_plant(plant, None, opts.friction, fmodel, substeps)
+        advance, info = _mujoco_plant(plant, opts.Ts, fmodel is not None, substeps, opts.engine_options)
+        return "mujoco", None, advance, info
+    if opts.engine_options:
+        raise InputError(
+            f"engine_options are for engine='mujoco', got {dict(opts.engine_options)!r} "
+            f"for engine={opts.engine!r}",
+            "engine_options",
+        )
+    model = Plant(plant, fmodel, opts.width)
+    model.plan(opts.Ts, substeps)
+    _warn_plant(plant, model, opts.friction, fmodel, substeps)
+    return _choose(opts.engine, opts.controller, sensors), model, None, {}
 
+
+def _run(
+    opts: Options, chosen: str, model: Plant | None, advance: Any, sensors: Sensors
+) -> tuple[Trace, float]:
+    """Reset the controller on the first measurement and run the samples; (the trace, the wall time [s])."""
+    q, v, controller = opts.q0.copy(), opts.v0.copy(), opts.controller
     q_meas = sensors.measure_q(q)
     sensors.start(q_meas, v)
     v_meas = sensors.measure_v(q_meas, v)
     controller.reset(q_meas, v_meas)
-
-    lag = None if lag_time is None else actuator_lag_fn(lag_time, Ts)
-    bar = progress_bar(N, progress)
+    lag = None if opts.lag_time is None else actuator_lag_fn(opts.lag_time, opts.Ts)
+    args = (opts.N, opts.Ts, opts.limits, opts.divergence_speed)
+    bar = progress_bar(opts.N, opts.progress)
     wall0 = time.perf_counter()
     try:
         if chosen == "fastn":
             assert model is not None
             tr = fastn.run_fastn(
-                controller,
-                model,
-                sensors,
-                q,
-                v,
-                q_meas,
-                v_meas,
-                N,
-                Ts,
-                limits,
-                divergence_speed,
-                bar,
-                disturbance,
-                lag,
+                controller, model, sensors, q, v, q_meas, v_meas, *args, bar, opts.disturbance, lag
             )
         else:
-            assert advance is not None
+            step = model.advancer() if model is not None else advance
             tr = run_reference(
                 controller,
-                advance,
+                step,
                 sensors,
                 q,
                 v,
                 q_meas,
                 v_meas,
-                N,
-                Ts,
-                limits,
-                divergence_speed,
+                *args,
                 sensors.exact,
                 bar,
-                disturbance,
+                opts.disturbance,
                 lag,
             )
     finally:
         if bar is not None:
             bar.close()
-    result = assemble(plant, controller, Ts, tr, limits)
+    return tr, time.perf_counter() - wall0
+
+
+def _record(
+    opts: Options, tr: Trace, chosen: str, model: Plant | None, engine_info: dict[str, Any], wall: float
+) -> SimulationResult:
+    """The trace as a :class:`~vfc_pin.SimulationResult`, with the options in its ``info``."""
+    friction, fmodel = opts.friction, opts.fmodel
+    result = assemble(opts.plant, opts.controller, opts.Ts, tr, opts.limits)
     result.info.update(
-        controller=repr(controller),
+        controller=repr(opts.controller),
         friction=friction if isinstance(friction, str) else bool(friction),
         friction_model=fmodel,
-        coulomb_width=width if fmodel == "smooth" else None,
+        coulomb_width=opts.width if fmodel == "smooth" else None,
         friction_events=None if model is None else int(model.events),
-        encoder_counts=None if encoder_counts is None else np.asarray(encoder_counts).tolist(),
-        velocity=velocity,
-        noise_std=None if noise_std is None else np.asarray(noise_std).tolist(),
-        seed=seed,
-        substeps=engine_info.get("substeps", "auto" if substeps is None else int(substeps)),
+        encoder_counts=None if opts.encoder_counts is None else np.asarray(opts.encoder_counts).tolist(),
+        velocity=opts.velocity,
+        noise_std=None if opts.noise_std is None else np.asarray(opts.noise_std).tolist(),
+        seed=opts.seed,
+        substeps=engine_info.get("substeps", "auto" if opts.substeps is None else opts.substeps),
         engine=chosen,
-        disturbance=None if disturbance is None else repr(disturbance),
-        actuator_lag=lag_time,
+        disturbance=None if opts.disturbance is None else repr(opts.disturbance),
+        actuator_lag=opts.lag_time,
         rk4_steps=int(tr.rk4_steps),
         max_substeps=int(tr.max_substeps),
-        wall_time=time.perf_counter() - wall0,
+        wall_time=wall,
     )
     if engine_info:
         result.info["mujoco"] = engine_info
     if tr.diverged:
         result.diverged, result.diverged_time, result.diverged_reason = True, float(tr.t_div), tr.reason
-        if raise_on_divergence:
+        if opts.raise_on_divergence:
             raise SimulationDiverged(float(tr.t_div), tr.reason)
     return result
 
 
-def _choose(
-    engine: str,
-    plant: Robot,
-    controller: Controller,
-    sensors: Sensors,
-    model: Plant,
-    disturbance: Any,
-    lag_time: float | None,
-) -> str:
-    """The engine that runs the loop: the one asked for (an error saying why it cannot), or auto's pick."""
+def _choose(engine: str, controller: Controller, sensors: Sensors) -> str:
+    """The engine that runs the loop: the one asked for (an error saying why it cannot), or auto's pick.
+
+    Asked only through the public protocol (:func:`~vfc_pin.simulate.fastn.unsupported`:
+    the controller's ``kernel()``, numba's availability).
+    """
     if engine == "reference":
         return engine
-    why = fastn.unsupported(plant, controller, sensors, model, disturbance=disturbance, actuator_lag=lag_time)
+    why = fastn.unsupported(controller)
     if why is None:
         return "fastn"
     if engine == "fastn":

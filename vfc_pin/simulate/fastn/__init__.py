@@ -33,7 +33,6 @@ from typing import Any
 
 from ..._checks import FloatArray
 from ...control.base import Controller, Kernel
-from ...robot import Robot
 from ..loop import Trace
 from ..plant import Plant
 from ..sensors import Sensors
@@ -41,15 +40,7 @@ from ..sensors import Sensors
 __all__ = ["run_fastn", "unsupported"]
 
 
-def unsupported(
-    plant: Robot,
-    controller: Controller,
-    sensors: Sensors,
-    model: Plant,
-    *,
-    disturbance: Any = None,
-    actuator_lag: Any = None,
-) -> str | None:
+def unsupported(controller: Controller) -> str | None:
     """Why this engine cannot run the loop, or None if it can (the public protocol only; see the module)."""
     why = _numba_missing()
     if why is not None:
