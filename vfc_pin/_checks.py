@@ -334,7 +334,11 @@ def names(x: Any, name: str, what: str = "name", *, paths: bool = False) -> tupl
     kind = f"a {what} or a sequence of {what}s"
     if isinstance(x, ok):
         x = [x]
-    elif isinstance(x, (bytes, Mapping, Set)) or not isinstance(x, (Sequence, np.ndarray)):
+    elif (
+        isinstance(x, (bytes, Mapping, Set))
+        or not isinstance(x, (Sequence, np.ndarray))
+        or (isinstance(x, np.ndarray) and x.ndim != 1)  # a 0-d or 2-d array is not a list of names
+    ):
         raise InputError(f"{name} must be {kind} (str), got {describe(x)}", name)
     out: list[str] = []
     for e in list(x):

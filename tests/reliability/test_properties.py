@@ -496,6 +496,11 @@ KNOWN = [
     ("Robot.from_urdf", "package_dirs", 3),
     ("Robot.from_urdf", "locked_joints", math.nan),
     ("Robot.from_urdf", "locked_joints", 1.5),
+    # found by other seeds (tests/reliability: the property run with derandomize=False, seeds 1-3)
+    ("Robot.from_urdf", "package_dirs", np.array(5.0)),
+    ("Robot.from_urdf", "locked_joints", np.array("shoulder")),
+    ("tuning.pi_gains", "Kr", [1.0, [2.0, 3.0]]),
+    ("tuning.pi_gains", "Kr", [[1.0], [2.0, 3.0]]),
 ]
 
 

@@ -6,7 +6,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .._checks import FloatArray, gain_matrix, positive_scalar, vector
+from .._checks import FloatArray, floats, gain_matrix, positive_scalar, vector
 from ..exceptions import InputError
 
 
@@ -51,9 +51,9 @@ def pi_gains(xi: float, Kr: Any, n: int | None = None) -> tuple[FloatArray, Floa
         ShapeError: ``Kr`` does not have n entries / shape (n, n).
     """
     xi = positive_scalar(xi, "xi", "s")
-    ndim = np.ndim(Kr)
+    Kr = floats(Kr, "Kr", "a number, an (n,) vector or an (n, n) matrix")  # (np.ndim of a ragged list raises)
     if n is None:
-        n = 1 if ndim == 0 else int(np.shape(Kr)[0])
+        n = 1 if Kr.ndim == 0 else int(Kr.shape[0])
     n = _gain_dim(n)
     K = gain_matrix(Kr, n, "Kr")
     return np.eye(n) / xi + K, K / xi
