@@ -78,6 +78,16 @@ def _check_tool_axis(out, tmp_path):
     assert held_deg < 1.0 < free_deg, (free, held)  # the pose field holds the axis; position alone drifts
 
 
+def _check_compiled_field(out, tmp_path):
+    err = next(line for line in out if line.startswith("Dν against central differences"))
+    assert _numbers(err.split("error", 1)[1])[0] < 1e-6, err  # the analytic Jacobian of the user's body
+    assert any(line.startswith("body compiled:") for line in out) and any("as Python" in line for line in out)
+    run = next(line for line in out if line.startswith("engine"))
+    assert "'fastn'" in run, run  # the user's field runs on the compiled loop, with its own body
+    lo, hi, r = _numbers(run.split(":", 1)[1])
+    assert abs(lo - r) < 15.0 and abs(hi - r) < 15.0, run  # on the cycle, within 15 mm
+
+
 # script -> (extra arguments, check of its output lines)
 CHECKS = {
     "paper_arm.py": (["--html", "replay.html"], _check_paper_arm),
@@ -86,6 +96,7 @@ CHECKS = {
     "dask_sweep.py": ([], _check_dask_sweep),
     "contour_star.py": (["--duration", "10"], _check_contour_star),  # the approach alone takes about 4 s
     "tool_axis.py": ([], _check_tool_axis),
+    "compiled_field.py": (["--duration", "6"], _check_compiled_field),
 }
 DURATION = "2"  # [s] simulated time per run
 

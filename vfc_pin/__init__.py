@@ -6,6 +6,7 @@ simulator with a realistic plant, and the paper's experiment.
 """
 
 from . import control, exceptions, fields, tuning, viz  # viz imports meshcat only when used
+from ._compiled import law
 from .exceptions import VfcError
 from .result import SimulationResult
 from .robot import Robot, bundled_urdf_path, paper_arm
@@ -24,6 +25,7 @@ __all__ = [
     "bundled_urdf_path",
     "exceptions",
     "fields",
+    "law",
     "paper_arm",
     "tuning",
     "viz",

@@ -5,7 +5,7 @@ timed trajectory y_d(t) on the same inner loop (:mod:`.tracking`) with the refer
 (:mod:`.trajectory`).
 """
 
-from .base import Controller
+from .base import Controller, Kernel
 from .inverse_dynamics import InverseDynamicsVFC
 from .passive import PassiveVFC
 from .robust import PIVFC, RobustVFC
@@ -20,6 +20,7 @@ __all__ = [
     "Controller",
     "CurveTrajectory",
     "InverseDynamicsVFC",
+    "Kernel",
     "PIDTracker",
     "PassiveVFC",
     "RobustVFC",
