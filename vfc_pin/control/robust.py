@@ -410,6 +410,10 @@ class RobustVFC(_ObserverVFC):
         """
         return super().step(q, v)
 
+    def internals(self) -> dict[str, FloatArray]:
+        """e_r, β, η̄ (of the last step) and the observer state w (for the next), (+ z_arw)."""
+        return super().internals()
+
     def __repr__(self) -> str:
         """Gains and field."""
         return (
@@ -487,6 +491,10 @@ class PIVFC(_ObserverVFC):
         The arithmetic is :func:`observer_law`, the law's one (compiled) body.
         """
         return super().step(q, v)
+
+    def internals(self) -> dict[str, FloatArray]:
+        """e_r, β, η̄ (of the last step) and the integral ∫e_r (for the next), (+ z_arw)."""
+        return super().internals()
 
     def __repr__(self) -> str:
         """Gains and field."""
