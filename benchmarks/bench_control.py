@@ -18,9 +18,10 @@ Rows:
   with limits that every sample hits (the anti-windup path); the other robust rows run
   with infinite limits (the saturation is computed but never active: the usual sample);
   "φ̄, M̄(q)" adds ``model_estimate`` and a callable M̄ = the model's M(q).
-  fastn fused  the same controller as the "fastn" engine runs it (the field's Pinocchio pass, ν
-             and Dν, then the mapping and the law in one compiled kernel), for any n: compare
-             it with the ``step`` row (field included).
+  kernel     ``controller.kernel().sample(q, v)``: the sample as the "fastn" engine runs it
+             (the field's public ``velocity_and_rate``, then the law's one compiled body, on the
+             controller's signal buffer; no input checks, no copies), for any n: compare it
+             with the ``step`` row (field included). The same compiled body as ``step``.
 
 ``controller`` = _step − field: what the controller adds to the field. Because that
 difference of two noisy figures is itself noisy, the controllers are also timed on a
@@ -41,10 +42,8 @@ from _cases import Q_REST, panda_circle
 
 import vfc_pin as vfc
 from vfc_pin import paper
-from vfc_pin.control import PIVFC, InverseDynamicsVFC, RobustVFC
+from vfc_pin.control import PIVFC, InverseDynamicsVFC, PassiveVFC, RobustVFC
 from vfc_pin.fields import JointField
-from vfc_pin.simulate import fast2
-from vfc_pin.simulate.fastn._controller import fused as fastn_controller
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -112,6 +111,7 @@ def run_case(name, robot, jf, Mbar, xi, Ts, q, v, repeat: int) -> None:
             ),
             "PIVFC": PIVFC(f, torque_limits=inf, **kw),
             "InverseDynamicsVFC": InverseDynamicsVFC(f, robot, Kr=6.6, sample_time=Ts),
+            "PassiveVFC": PassiveVFC(f, robot, energy=50.0, sample_time=Ts),
         }
 
     fns: dict[str, Callable[[], object]] = {
@@ -124,31 +124,21 @@ def run_case(name, robot, jf, Mbar, xi, Ts, q, v, repeat: int) -> None:
             c.reset(q, v)
         for label, c in ctrls.items():
             fns[f"{label} step{suffix}"] = lambda c=c: c.step(q, v)
-    if robot.nq == robot.nv == 2:  # the float kernels of the simulator's "fast2" engine
-        args = (*q.tolist(), *v.tolist())
-        rate2 = fast2.field_kernel(jf)
-        fns["field fast2 kernel"] = lambda r=rate2, a=args: r(*a)
-        for label, c in controllers(jf).items():
-            if not label.startswith("RobustVFC, φ̄"):  # a callable M̄(q): not fast2's, the reference loop
-                c.reset(q, v)
-                kernel = fast2.controller_kernel(c)
-                fns[f"{label} fast2 kernel"] = lambda k=kernel, a=args: k.step(*a)
-    # the fused controllers of the "fastn" engine (any n): the whole sample, the field's calls included
+    # the kernels of the "fastn" engine (any n): the whole sample, the field's calls included
     for label, c in controllers(jf).items():
-        if not label.startswith("RobustVFC, φ̄"):  # a callable M̄(q): not fastn's, the reference loop
-            c.reset(q, v)
-            fused = fastn_controller(c, None)
-            fused.step(q, v)  # numba compiles (or loads) its kernels at the first call
-            fns[f"{label} fastn fused"] = lambda f=fused: f.step(q, v)
+        c.reset(q, v)
+        kernel = c.kernel()
+        if kernel is None:  # e.g. PassiveVFC: the loop calls its step
+            continue
+        kernel.sample(q, v)  # numba compiles (or loads) the law's body at the first call
+        fns[f"{label} kernel().sample"] = lambda k=kernel: k.sample(q, v)
     t = interleaved_best(fns, repeat)
     t_pin, t_field = t["pin(rate): the 4 calls"], t["field velocity_and_rate"]
     for label, tt in t.items():
         extra = ""
         if "frozen" in label:
             extra = f"{tt * 1e6:14.2f}"
-        elif "fast2" in label and not label.startswith("field"):
-            extra = f"{(tt - t['field fast2 kernel']) * 1e6:14.2f}"
-        elif "step" in label:  # (a fastn row includes its field: no difference to show)
+        elif "step" in label or "sample" in label:
             extra = f"{(tt - t_field) * 1e6:14.2f}"
         print(f"{name:<28} {label:<44} {tt * 1e6:9.2f} {tt / t_pin:7.1f} {extra}")
         name = ""

@@ -8,6 +8,11 @@ Baselines:
   pin(rate)  computeJointJacobiansTimeVariation + updateFramePlacement + getFrameJacobian
              + getFrameJacobianTimeVariation: y, J, J̇, what ``velocity_and_rate`` needs.
   pin(vel)   computeFrameJacobian: y, J, what ``velocity`` needs.
+
+Rows beside the public calls: ``robot.kinematics(q, v)`` (the field's Pinocchio pass: y, J, J̇ as
+arrays), ν, Dν of the task field alone, and the mapping's one compiled body
+``map_task_velocity`` alone (numba; on the precomputed J, J̇, ν, Dν and null-space ϑ_N, β_N):
+``velocity_and_rate`` is these three plus the null-space field and the Python between them.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from _cases import Q_REST, panda_circle
 
 import vfc_pin as vfc
 from vfc_pin import paper
-from vfc_pin.simulate import fast2
+from vfc_pin.fields.task_to_joint import map_task_velocity
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -96,11 +101,24 @@ def main() -> None:
             ("velocity_and_rate(q, v)", t_hot, t_rate),
             ("velocity(q) + velocity_rate(q, v)", t_pub, t_rate + t_vel),
         ]
-        if robot.nq == robot.nv == 2:  # the float kernel of the simulator's "fast2" engine
-            rate2, args = fast2.field_kernel(jf), (*q.tolist(), *v.tolist())
-            rows.append(
-                ("fast2 engine's field kernel", best(lambda rate2=rate2, a=args: rate2(*a), r), t_rate)
-            )
+        # the compiled body alone, on this sample's precomputed inputs
+        yk, J, Jd = robot.kinematics(q, v)
+        nu, Dnu = field.velocity_and_jacobian(yk)
+        ns = jf.nullspace
+        tn, bn = (np.zeros(robot.nv),) * 2 if ns is None else ns.velocity_and_rate(q, v)
+        theta, beta = np.empty(robot.nv), np.empty(robot.nv)
+        margs = (J, Jd, nu, Dnu, v, tn, bn, jf.damping, ns is not None, jf.sigma_min, jf.singular_damping)
+
+        def compiled(a=margs, theta=theta, beta=beta):
+            map_task_velocity(*a, theta, beta)
+
+        compiled()  # numba compiles (or loads) at the first call
+
+        def kin(robot=robot, q=q, v=v):
+            robot.kinematics(q, v)
+
+        rows.insert(2, ("robot.kinematics(q, v)", best(kin, r), t_rate))
+        rows.append(("map_task_velocity (compiled) alone", best(compiled, r), t_rate))
         for label, t, base in rows:
             print(f"{name:<28} {label:<34} {t * us:9.2f} {base * us:8.2f} {t / base:7.1f}")
             name = ""  # the case's name on its first row only

@@ -9,7 +9,7 @@ K_r = 6.6, ξ = 0.2 s, torque limits, backward-difference velocities), at T_s = 
          is light (≈ 5e-4 kg m²): F_v / inertia ≈ 1000 1/s, F_c / (v_s · inertia) ≈ 1e5 1/s.
   panda  Panda (fingers locked), the circle and posture null-space field of ``_cases.py``;
          F_v = (2, 2, 1.5, 1.5, 0.5, 0.5, 0.5), F_c = (5, 5, 3, 3, 1, 1, 1).
-  paper  the paper's experiment (``vfc_pin.paper``, 20 s, the fast2 engine and the reference loop).
+  paper  the paper's experiment (``vfc_pin.paper``, 20 s, ``engine="auto"`` (fastn) and the reference loop).
 
 For each: the frictionless run of the same arm ("none"), ``friction=True`` (stick-slip, "coulomb"),
 the same on the reference loop ("coulomb/r", ``engine="reference"``: what the fastn engine gains)
@@ -220,7 +220,9 @@ def main() -> None:
                     print(ARM_ROW.format(dist_mm=1e3 * r["dist"], **r))
     if args.case in ("paper", "all"):
         d = 5.0 if args.quick else paper.DURATION
-        print(f"\npaper experiment, {d:g} s, ξ = 0.025 s (x smooth: the time / the smooth model's on fast2)")
+        print(
+            f"\npaper experiment, {d:g} s, ξ = 0.025 s (x smooth: the time / the smooth model's, engine auto)"
+        )
         print(PAPER_HEAD)
         for r in run_paper(d, args.repeat):
             print(PAPER_ROW.format(**r))

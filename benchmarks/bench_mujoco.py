@@ -7,7 +7,7 @@ RobustVFC ξ = 0.025 s, T_s = 2.5 ms, friction, torque limits, the paper's encod
 difference); **panda**, Panda (fingers locked) on a 3-D circle with a posture field, RobustVFC
 with φ̄ = g + C v, T_s = 1 ms, friction (its URDF has viscous friction only), torque limits,
 backward difference. Each is simulated with ``engine="auto"`` (ours: RK4 on Pinocchio's ABA;
-fast2 on the paper's arm, fastn on Panda) and ``engine="mujoco"`` (the reference loop on MuJoCo's RK4 at its
+fastn on both arms) and ``engine="mujoco"`` (the reference loop on MuJoCo's RK4 at its
 default step, ≤ 2 ms), the repeats interleaved so that load bursts hit both alike. Times are CPU
 time (``time.process_time``), the minimum over ``--repeat`` runs.
 
@@ -16,8 +16,8 @@ Columns:
   ref RTF                 ours with engine="reference" (the loop the MuJoCo engine uses), so
                           that mujoco / ref compares the plants under the same loop.
   plant us ours / mujoco  the plant alone per sample: the run's (q, v, τ) replayed through our
-                          array RK4 advancer (the reference engine's plant; fast2 and fastn
-                          integrate the same RK4 on floats or compiled, cheaper) and
+                          array RK4 advancer (the reference engine's plant; fastn
+                          integrates the same RK4 with its stages compiled, cheaper) and
                           through ``MujocoPlant.advance``.
   steps ours / mujoco     integration steps per sample (ours adapt to the friction's stiffness).
   mj_step us              MuJoCo's ``mj_step`` alone per sample (its substeps, state already
@@ -69,6 +69,8 @@ def run(name: str, case, repeat: int) -> dict:
     robot, ctrl, q0, duration, opts = case
     times: dict[str, list[float]] = {"auto": [], "reference": [], "mujoco": []}
     results = {}
+    # untimed warm-up: numba compiles (or loads from its cache) the kernels at the first run
+    vfc.simulate(robot, ctrl, q0, duration=0.05, progress=False, **opts)
     for _ in range(repeat):
         for engine in times:
             t0 = clock()

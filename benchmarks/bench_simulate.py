@@ -24,12 +24,12 @@ idle machine they agree since the simulator is single-threaded; ``--wall`` uses 
              recorder's computeFrameJacobian at the true state.
   ratio      per sample / bare: how much the simulator costs over its Pinocchio floor.
   controller the controller alone per sample (replayed on the run's measured
-             states): the fast2 engine's kernel or the fastn engine's fused controller
-             when that engine ran, else the controller's own ``step``; to show which
-             part dominates.
-  engine     which engine ran (``res.info["engine"]``): "fast2" (two joints, built-in
-             controller: the whole sample on Python floats), "fastn" (n joints, the
-             built-ins' arithmetic compiled) or "reference".
+             states) as the engine that ran calls it: ``controller.kernel().sample``
+             (the field's ``velocity_and_rate`` and the law's compiled body) for "fastn",
+             else the controller's own ``step``; to show which part dominates.
+  engine     which engine ran (``res.info["engine"]``): "fastn" (a vector configuration,
+             a built-in controller: the laws' compiled bodies and the fused plant) or
+             "reference".
   ref RTF    the same run with ``engine="reference"`` (the reference loop, which calls
              the controller's own ``step``), timed in the same repeats: the speed-up of
              the engine is RTF / ref RTF.
@@ -50,8 +50,6 @@ from _cases import Q_REST, panda_circle
 
 import vfc_pin as vfc
 from vfc_pin import paper
-from vfc_pin.simulate import fast2
-from vfc_pin.simulate.fastn._controller import FusedObserver
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: CPU time of this process: on a shared machine it is far steadier than wall time,
@@ -118,18 +116,12 @@ def controller_per_sample(ctrl, res: vfc.SimulationResult) -> float:
     """The controller alone, replayed on the run's measured states, as the run called it."""
     qm, vm = res.q_measured, res.v_measured
     ctrl.reset(qm[0], vm[0])
-    if res.info["engine"] == "fast2":  # the engine calls its float kernel
-        step = fast2.controller_kernel(ctrl).step
-        rows = np.hstack([qm, vm]).tolist()
-        t0 = clock()
-        for r in rows:
-            step(*r)
-    else:
-        # fastn: its fused controller (field mapping and law in one kernel), as the engine calls it
-        step = FusedObserver(ctrl, None).step if res.info["engine"] == "fastn" else ctrl.step
-        t0 = clock()
-        for k in range(len(res)):
-            step(qm[k], vm[k])
+    kernel = ctrl.kernel() if res.info["engine"] == "fastn" else None
+    # fastn: the controller's kernel (its field and its law's compiled body), as the engine calls it
+    step = ctrl.step if kernel is None else kernel.sample
+    t0 = clock()
+    for k in range(len(res)):
+        step(qm[k], vm[k])
     return (clock() - t0) / len(res)
 
 
@@ -137,6 +129,8 @@ def run(name: str, case, repeat: int) -> dict:
     robot, ctrl, q0, duration, opts = case
     walls, walls_array = [], []
     res = None
+    # untimed warm-up: numba compiles (or loads from its cache) the kernels at the first run
+    vfc.simulate(robot, ctrl, q0, duration=0.05, progress=False, **opts)
     for _ in range(repeat):  # interleaved, so that load bursts hit both loops alike
         t0 = clock()
         res = vfc.simulate(robot, ctrl, q0, duration=duration, progress=False, **opts)
