@@ -109,6 +109,10 @@ def run_arm(name: str, Ts: float, duration: float, smooth_duration: float, repea
     ]
     if smooth_duration > 0:
         plans.append(("smooth", "smooth", smooth_duration, "auto"))
+    # untimed warm-up: numba compiles (or loads from its cache) the kernels at the first run
+    vfc.simulate(
+        robot, controller(robot, jf, Ts, Mbar), q0, duration=0.05, sample_time=Ts, friction=True, **opts
+    )
     times: dict[str, list[float]] = {p[0]: [] for p in plans}
     results = {}
     for _ in range(repeat):  # interleaved, so that load bursts hit every run alike
@@ -154,6 +158,8 @@ def run_paper(duration: float, repeat: int) -> list[dict]:
     arm = vfc.paper_arm()
     q0 = np.deg2rad(paper.Q0_DEG)
     plans = [(f, e) for f in (True, "smooth") for e in ("auto", "reference")]
+    warm = paper.robust_controller(arm, 0.025)  # untimed warm-up (numba's first compile or cache load)
+    vfc.simulate(arm, warm, q0, duration=0.05, progress=False, **paper.plant_options())
     times: dict[tuple, list[float]] = {p: [] for p in plans}
     results = {}
     for _ in range(repeat):
