@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_matrix.py`` (``--quick`` for shorter runs and few
 ``--arm panda|ur5|kinova``, ``--field NAME``, ``--controller NAME`` to select a part).
 
 Arms, each at T_s = 1 ms (1 kHz) with the stick-slip friction plant (``simulate(..., friction=True)``,
-viscous and Coulomb friction of 1 % of the URDF torque limits on every joint: the URDFs have none),
+viscous and Coulomb friction of 1 % of the URDF torque limits on every joint, 0.1 % on the Kinova:
+the URDFs have none),
 torque limits and backward-difference velocities:
   panda   Panda of example-robot-data, fingers locked (nq = nv = 7)
   ur5     UR5 of example-robot-data (nq = nv = 6)
@@ -76,25 +77,35 @@ TS = 0.001
 TARGET = 3.0
 
 ARMS = {
-    # name: (example-robot-data name, end-effector frame, locked joints, joint angles of q0 [rad])
+    # name: (example-robot-data name, end-effector frame, locked joints, joint angles of q0 [rad],
+    #        friction as a fraction of the torque limits)
     "panda": (
         "panda",
         "panda_hand",
         ("panda_finger_joint1", "panda_finger_joint2"),
         (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
+        0.01,
     ),
-    "ur5": ("ur5", "tool0", (), (0.0, -1.2, 1.6, -1.97, -1.57, 0.0)),
-    "kinova": ("kinova", "j2s6s200_end_effector", (), tuple(np.deg2rad((0.0, 200.0, 60.0, 0.0, 120.0, 0.0)))),
+    "ur5": ("ur5", "tool0", (), (0.0, -1.2, 1.6, -1.97, -1.57, 0.0), 0.01),
+    # the suggested gains are slow on this arm (ξ ≈ 0.16 s, K_r ≈ 1.2 1/s): with 1 % Coulomb friction
+    # no controller breaks it away (every joint stuck, no RK4 step taken), hence 0.1 %
+    "kinova": (
+        "kinova",
+        "j2s6s200_end_effector",
+        (),
+        tuple(np.deg2rad((0.0, 200.0, 60.0, 0.0, 120.0, 0.0))),
+        0.001,
+    ),
 }
 
 
 def load_arm(name: str, task_axes: str = "xyz") -> tuple[vfc.Robot, np.ndarray]:
-    """The arm with friction of 1 % of its torque limits, and q0 (nq,)."""
-    erd_name, ee, locked, angles = ARMS[name]
+    """The arm with friction of a share of its torque limits, and q0 (nq,)."""
+    erd_name, ee, locked, angles, share = ARMS[name]
     robot = vfc.Robot.from_example_robot_data(
         erd_name, ee_frame=ee, task_axes=task_axes, locked_joints=locked
     )
-    robot = robot.with_friction(viscous=0.01 * robot.torque_limits, coulomb=0.01 * robot.torque_limits)
+    robot = robot.with_friction(viscous=share * robot.torque_limits, coulomb=share * robot.torque_limits)
     return robot, robot.configuration(np.array(angles))
 
 
