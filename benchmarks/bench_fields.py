@@ -1,8 +1,9 @@
 """Speed of the joint-space fields ϑ(q), β = Dϑ(q)·v against the bare Pinocchio calls they need.
 
 Run: ``python benchmarks/bench_fields.py``. Each figure is the minimum over repeats of
-``timeit`` (the least-disturbed run); ratios divide by Pinocchio baselines timed in the
-same run, so they are comparable across (noisy) machines.
+``timeit`` (the least-disturbed run), the repeats of all rows of a case interleaved round-robin
+so that a burst of load hits every row alike; ratios divide by Pinocchio baselines timed in
+the same rounds, so they are comparable across (noisy) machines.
 
 Baselines:
   pin(rate)  computeJointJacobiansTimeVariation + updateFramePlacement + getFrameJacobian
@@ -32,12 +33,18 @@ from vfc_pin.fields.task_to_joint import map_task_velocity
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def best(fn, repeat: int, target: float = 0.05) -> float:
-    """Minimum time per call [s] over ``repeat`` runs of about ``target`` seconds each."""
-    t = timeit.Timer(fn)
-    n, _ = t.autorange()
-    n = max(1, int(n * target / 0.2))
-    return min(t.repeat(repeat=repeat, number=n)) / n
+def interleaved_best(fns: dict, repeat: int, target: float = 0.01) -> dict:
+    """Minimum time per call [s] of each function, the repeats taken round-robin (load hits all alike)."""
+    timers, numbers = {}, {}
+    for name, fn in fns.items():
+        t = timeit.Timer(fn)
+        n, _ = t.autorange()
+        timers[name], numbers[name] = t, max(1, int(n * target / 0.2))
+    out = dict.fromkeys(fns, np.inf)
+    for _ in range(repeat):
+        for name, t in timers.items():
+            out[name] = min(out[name], t.timeit(numbers[name]) / numbers[name])
+    return out
 
 
 def cases():
@@ -55,13 +62,15 @@ def cases():
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="timeit repeats (the minimum is reported)")
+    ap.add_argument(
+        "--repeat", type=int, default=25, help="interleaved timeit repeats (the minimum is reported)"
+    )
     args = ap.parse_args()
     r = args.repeat
 
     print(
         f"vfc_pin fields benchmark — pinocchio {pin.__version__}, numpy {np.__version__}, "
-        f"Python {platform.python_version()}, min of {r} repeats"
+        f"Python {platform.python_version()}, min of {r} interleaved repeats"
     )
     head = f"{'case':<28} {'call':<34} {'µs/call':>9} {'pin µs':>8} {'ratio':>7}"
     print(head)
@@ -91,16 +100,6 @@ def main() -> None:
         def task_field(field=field, y=y):
             field.velocity_and_jacobian(y)
 
-        t_rate, t_vel = best(pin_rate, r), best(pin_vel, r)
-        t_hot, t_pub, t_field = best(hot, r), best(public, r), best(task_field, r)
-        us = 1e6
-        rows = [
-            ("pin(rate): the 4 calls", t_rate, t_rate),
-            ("pin(vel): computeFrameJacobian", t_vel, t_vel),
-            ("ν, Dν of the task field alone", t_field, t_rate),
-            ("velocity_and_rate(q, v)", t_hot, t_rate),
-            ("velocity(q) + velocity_rate(q, v)", t_pub, t_rate + t_vel),
-        ]
         # the compiled body alone, on this sample's precomputed inputs
         yk, J, Jd = robot.kinematics(q, v)
         nu, Dnu = field.velocity_and_jacobian(yk)
@@ -117,8 +116,29 @@ def main() -> None:
         def kin(robot=robot, q=q, v=v):
             robot.kinematics(q, v)
 
-        rows.insert(2, ("robot.kinematics(q, v)", best(kin, r), t_rate))
-        rows.append(("map_task_velocity (compiled) alone", best(compiled, r), t_rate))
+        t = interleaved_best(
+            {
+                "rate": pin_rate,
+                "vel": pin_vel,
+                "kin": kin,
+                "field": task_field,
+                "hot": hot,
+                "public": public,
+                "compiled": compiled,
+            },
+            r,
+        )
+        t_rate, t_vel = t["rate"], t["vel"]
+        us = 1e6
+        rows = [
+            ("pin(rate): the 4 calls", t_rate, t_rate),
+            ("pin(vel): computeFrameJacobian", t_vel, t_vel),
+            ("robot.kinematics(q, v)", t["kin"], t_rate),
+            ("ν, Dν of the task field alone", t["field"], t_rate),
+            ("velocity_and_rate(q, v)", t["hot"], t_rate),
+            ("velocity(q) + velocity_rate(q, v)", t["public"], t_rate + t_vel),
+            ("map_task_velocity (compiled) alone", t["compiled"], t_rate),
+        ]
         for label, t, base in rows:
             print(f"{name:<28} {label:<34} {t * us:9.2f} {base * us:8.2f} {t / base:7.1f}")
             name = ""  # the case's name on its first row only
