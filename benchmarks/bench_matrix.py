@@ -30,15 +30,18 @@ Controllers (gains from ``vfc.tuning.suggest_gains`` on the arm's circle_3d fiel
   PIVFC            PIVFC, the suggested gains
   Passive          PassiveVFC (Li and Horowitz), Ē = 20 J (it has no compiled kernel: reference loop)
 
-Each cell: the closed loop's CPU time per sample (``time.process_time``, the minimum over
-``--repeat`` runs after an untimed warm-up that lets numba compile or load its kernels) divided by
-the bare Pinocchio calls of the same sample, timed in the same repeats (interleaved with the runs):
+Each cell: the closed loop's CPU time per sample (``time.process_time``) divided by the bare
+Pinocchio calls of the same sample, timed in the same repeats (interleaved with the runs). The time
+per sample is marginal: (t(run) − t(short run)) / (their difference in samples), with a 0.05 s short
+run beside every run and the minimum of each over ``--repeat`` rounds, after an untimed warm-up that
+lets numba compile or load its kernels; so the fixed cost of a ``simulate`` call (its setup, a few
+ms, printed as "setup ms" in the list) does not count against the samples. The bare calls are
 4 ABA per RK4 step (the run's ``info["rk4_steps"]``) plus one kinematics pass
 (computeJointJacobiansTimeVariation + updateFramePlacement + getFrameJacobian +
 getFrameJacobianTimeVariation) per sample, at the run's middle state. The engine that ran the cell
 (``res.info["engine"]``) is printed beside it; cells over the target (≤ 3×) are marked ``*``.
 A ratio is a ratio of two times measured in the same run, so it is comparable across machines
-(within the noise of a shared machine); no absolute speed is claimed. A run that diverges, loses
+(within the noise of a shared machine); no absolute speed is claimed. A run that diverges or loses
 its curve still gets its time (``div`` marks a diverged run; ``rest`` a run in which the stick-slip
 plant never took an RK4 step, every joint stuck throughout, so the bare figure is the kinematics
 pass alone and the ratio is not comparable); a cell that cannot be built or raises says why.
@@ -75,6 +78,8 @@ clock = time.process_time
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 TS = 0.001
 TARGET = 3.0
+#: the short run of each cell [s]: the fixed cost of a simulate call plus SHORT / T_s samples
+SHORT = 0.05
 
 ARMS = {
     # name: (example-robot-data name, end-effector frame, locked joints, joint angles of q0 [rad],
@@ -249,24 +254,32 @@ def bare_per_sample(robot: vfc.Robot, q: np.ndarray, v: np.ndarray, n: int, n_rk
 
 
 def run_cell(robot, jf, q0, make_ctrl, gains, duration: float, repeat: int) -> dict:
-    """Time one cell: the closed loop and its bare Pinocchio calls, interleaved; the minima."""
+    """Time one cell: the closed loop (marginal per sample) and its bare Pinocchio calls, interleaved."""
     warm = make_ctrl(jf, robot, gains)
-    vfc.simulate(robot, warm, q0, duration=0.02, **OPTS)  # numba's compile or cache load, untimed
-    sims, bares = [], []
+    vfc.simulate(robot, warm, q0, duration=SHORT, **OPTS)  # numba's compile or cache load, untimed
+    times: dict[float, list[float]] = {SHORT: [], duration: []}
+    lengths: dict[float, int] = {}
+    bares = []
     res = None
     for _ in range(repeat):
-        ctrl = make_ctrl(jf, robot, gains)
-        t0 = clock()
-        res = vfc.simulate(robot, ctrl, q0, duration=duration, **OPTS)
-        sims.append((clock() - t0) / len(res))
+        for d in times:
+            ctrl = make_ctrl(jf, robot, gains)
+            t0 = clock()
+            res = vfc.simulate(robot, ctrl, q0, duration=d, **OPTS)
+            times[d].append(clock() - t0)
+            lengths[d] = len(res)
+        assert res is not None  # the long run, the last of the round
         k = len(res) // 2
         bares.append(bare_per_sample(robot, res.q[k], res.v[k], len(res), int(res.info["rk4_steps"])))
     assert res is not None
     n = len(res)
+    t_short, t_long = min(times[SHORT]), min(times[duration])
+    per = (t_long - t_short) / (lengths[duration] - lengths[SHORT])  # the run's fixed cost cancels
     return dict(
-        us=min(sims) * 1e6,
+        us=per * 1e6,
         bare_us=min(bares) * 1e6,
-        ratio=min(sims) / min(bares),
+        ratio=per / min(bares),
+        setup_ms=(t_short - per * lengths[SHORT]) * 1e3,
         engine=res.info["engine"],
         rk4=res.info["rk4_steps"] / max(n - 1, 1),
         diverged=bool(res.diverged),
@@ -328,11 +341,15 @@ def main() -> None:
                 rows.append(dict(arm=arm, field=fname, ctrl=cname, **r))
             print(line, flush=True)
     done = [r for r in rows if "error" not in r]
-    print("\n# worst cells first: arm, field, controller, engine, µs/sample, bare µs, RK4/sample, ratio")
+    print(
+        "\n# worst cells first: arm, field, controller, engine, µs/sample, bare µs, RK4/sample, "
+        "setup ms, ratio"
+    )
     for r in sorted(done, key=lambda r: -r["ratio"]):
         print(
             f"{r['arm']:<7s} {r['field']:<16s} {r['ctrl']:<12s} {r['engine']:<9s} {r['us']:9.1f} "
-            f"{r['bare_us']:8.1f} {r['rk4']:6.2f} {r['ratio']:7.2f}{' *' if r['ratio'] > TARGET else ''}"
+            f"{r['bare_us']:8.1f} {r['rk4']:6.2f} {r['setup_ms']:6.1f} {r['ratio']:7.2f}"
+            f"{' *' if r['ratio'] > TARGET else ''}"
             f"{' (diverged)' if r['diverged'] else ''}"
             f"{' (no RK4 step: the arm stayed stuck)' if r['rk4'] == 0 else ''}"
         )
