@@ -42,7 +42,8 @@ from vfc_pin.paper.studies import TRANSIENT, paper_run
 def paper_metrics(xi: float, duration: float) -> dict[str, float]:
     """paper_run's summary plus the CPU time the run got (wall / CPU shows how contended the cores were)."""
     c0, w0 = time.process_time(), time.perf_counter()
-    s = paper_run(xi=xi, duration=duration).summary(transient=TRANSIENT)
+    # the paper's transient, or half a shorter run (summary() refuses a transient as long as the run)
+    s = paper_run(xi=xi, duration=duration).summary(transient=min(TRANSIENT, duration / 2))
     s["cpu_time"], s["own_wall"] = time.process_time() - c0, time.perf_counter() - w0
     return s
 
