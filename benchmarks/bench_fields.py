@@ -1,13 +1,19 @@
 """Speed of the joint-space fields ϑ(q), β = Dϑ(q)·v against the bare Pinocchio calls they need.
 
 Run: ``python benchmarks/bench_fields.py``. Each figure is the minimum over repeats of
-``timeit`` (the least-disturbed run); ratios divide by Pinocchio baselines timed in the
-same run, so they are comparable across (noisy) machines.
+``timeit`` (the least-disturbed run), the repeats of all rows of a case interleaved round-robin
+so that a burst of load hits every row alike; ratios divide by Pinocchio baselines timed in
+the same rounds, so they are comparable across (noisy) machines.
 
 Baselines:
   pin(rate)  computeJointJacobiansTimeVariation + updateFramePlacement + getFrameJacobian
              + getFrameJacobianTimeVariation: y, J, J̇, what ``velocity_and_rate`` needs.
   pin(vel)   computeFrameJacobian: y, J, what ``velocity`` needs.
+
+Rows beside the public calls: ``robot.kinematics(q, v)`` (the field's Pinocchio pass: y, J, J̇ as
+arrays), ν, Dν of the task field alone, and the mapping's one compiled body
+``map_task_velocity`` alone (numba; on the precomputed J, J̇, ν, Dν and null-space ϑ_N, β_N):
+``velocity_and_rate`` is these three plus the null-space field and the Python between them.
 """
 
 from __future__ import annotations
@@ -22,17 +28,23 @@ from _cases import Q_REST, panda_circle
 
 import vfc_pin as vfc
 from vfc_pin import paper
-from vfc_pin.simulate import fast2
+from vfc_pin.fields.task_to_joint import map_task_velocity
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def best(fn, repeat: int, target: float = 0.05) -> float:
-    """Minimum time per call [s] over ``repeat`` runs of about ``target`` seconds each."""
-    t = timeit.Timer(fn)
-    n, _ = t.autorange()
-    n = max(1, int(n * target / 0.2))
-    return min(t.repeat(repeat=repeat, number=n)) / n
+def interleaved_best(fns: dict, repeat: int, target: float = 0.01) -> dict:
+    """Minimum time per call [s] of each function, the repeats taken round-robin (load hits all alike)."""
+    timers, numbers = {}, {}
+    for name, fn in fns.items():
+        t = timeit.Timer(fn)
+        n, _ = t.autorange()
+        timers[name], numbers[name] = t, max(1, int(n * target / 0.2))
+    out = dict.fromkeys(fns, np.inf)
+    for _ in range(repeat):
+        for name, t in timers.items():
+            out[name] = min(out[name], t.timeit(numbers[name]) / numbers[name])
+    return out
 
 
 def cases():
@@ -50,13 +62,15 @@ def cases():
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="timeit repeats (the minimum is reported)")
+    ap.add_argument(
+        "--repeat", type=int, default=25, help="interleaved timeit repeats (the minimum is reported)"
+    )
     args = ap.parse_args()
     r = args.repeat
 
     print(
         f"vfc_pin fields benchmark — pinocchio {pin.__version__}, numpy {np.__version__}, "
-        f"Python {platform.python_version()}, min of {r} repeats"
+        f"Python {platform.python_version()}, min of {r} interleaved repeats"
     )
     head = f"{'case':<28} {'call':<34} {'µs/call':>9} {'pin µs':>8} {'ratio':>7}"
     print(head)
@@ -86,21 +100,45 @@ def main() -> None:
         def task_field(field=field, y=y):
             field.velocity_and_jacobian(y)
 
-        t_rate, t_vel = best(pin_rate, r), best(pin_vel, r)
-        t_hot, t_pub, t_field = best(hot, r), best(public, r), best(task_field, r)
+        # the compiled body alone, on this sample's precomputed inputs
+        yk, J, Jd = robot.kinematics(q, v)
+        nu, Dnu = field.velocity_and_jacobian(yk)
+        ns = jf.nullspace
+        tn, bn = (np.zeros(robot.nv),) * 2 if ns is None else ns.velocity_and_rate(q, v)
+        theta, beta = np.empty(robot.nv), np.empty(robot.nv)
+        margs = (J, Jd, nu, Dnu, v, tn, bn, jf.damping, ns is not None, jf.sigma_min, jf.singular_damping)
+
+        def compiled(a=margs, theta=theta, beta=beta):
+            map_task_velocity(*a, theta, beta)
+
+        compiled()  # numba compiles (or loads) at the first call
+
+        def kin(robot=robot, q=q, v=v):
+            robot.kinematics(q, v)
+
+        t = interleaved_best(
+            {
+                "rate": pin_rate,
+                "vel": pin_vel,
+                "kin": kin,
+                "field": task_field,
+                "hot": hot,
+                "public": public,
+                "compiled": compiled,
+            },
+            r,
+        )
+        t_rate, t_vel = t["rate"], t["vel"]
         us = 1e6
         rows = [
             ("pin(rate): the 4 calls", t_rate, t_rate),
             ("pin(vel): computeFrameJacobian", t_vel, t_vel),
-            ("ν, Dν of the task field alone", t_field, t_rate),
-            ("velocity_and_rate(q, v)", t_hot, t_rate),
-            ("velocity(q) + velocity_rate(q, v)", t_pub, t_rate + t_vel),
+            ("robot.kinematics(q, v)", t["kin"], t_rate),
+            ("ν, Dν of the task field alone", t["field"], t_rate),
+            ("velocity_and_rate(q, v)", t["hot"], t_rate),
+            ("velocity(q) + velocity_rate(q, v)", t["public"], t_rate + t_vel),
+            ("map_task_velocity (compiled) alone", t["compiled"], t_rate),
         ]
-        if robot.nq == robot.nv == 2:  # the float kernel of the simulator's "fast2" engine
-            rate2, args = fast2.field_kernel(jf), (*q.tolist(), *v.tolist())
-            rows.append(
-                ("fast2 engine's field kernel", best(lambda rate2=rate2, a=args: rate2(*a), r), t_rate)
-            )
         for label, t, base in rows:
             print(f"{name:<28} {label:<34} {t * us:9.2f} {base * us:8.2f} {t / base:7.1f}")
             name = ""  # the case's name on its first row only
