@@ -268,14 +268,16 @@ def finite_point(field: Any, x: Any, name: str = "y") -> None:
     """Raise NonFiniteError naming the field if the point x (a float array) has NaN or infinity in it.
 
     The built-in fields' bodies call it first, so that a NaN never passes
-    through their public ``velocity_and_jacobian`` / ``velocity_and_rate``
-    (one correctly rounded sum, ~0.3 µs; a sum that overflows counts as not
-    finite: no arm reaches 1e308 m).
+    through their public ``velocity_and_jacobian`` / ``velocity_and_rate``.
+    One dot product (x·x is finite exactly when every entry is, short of
+    overflow beyond 1e154, which no arm reaches): well under a µs.
     """
-    try:
-        ok = math.isfinite(math.fsum(np.ravel(x)))
-    except (OverflowError, ValueError):  # inf + ... or inf − inf
-        ok = False
+    if type(x) is np.ndarray and x.dtype is _F64:
+        a = x if x.ndim == 1 else x.reshape(-1)
+        ok = math.isfinite(a.dot(a))
+    else:
+        a = np.asarray(x, dtype=float).reshape(-1)
+        ok = bool(np.isfinite(a).all())
     if not ok:
         raise NonFiniteError(
             f"{type(field).__name__}: {name} must be finite, got {np.asarray(x).tolist()}", name

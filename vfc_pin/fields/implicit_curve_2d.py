@@ -10,6 +10,7 @@ import numpy as np
 
 from .._checks import FloatArray, flag, positive_scalar, real, vector
 from .._checks import semi_axes as checked_semi_axes
+from .._compiled import law
 from ..exceptions import InputError
 from ._trace import point_count, trace_closed_curve
 from .base import TaskField, finite_point
@@ -40,6 +41,51 @@ def _array(val: Any, shape: tuple[int, ...], name: str) -> FloatArray:
     if not np.all(np.isfinite(a)):
         raise InputError(f"{name} returned non-finite values {a.tolist()}", name)
     return a
+
+
+@law
+def curve_field_2d(
+    f: float,
+    g1: float,
+    g2: float,
+    h11: float,
+    h12: float,
+    h22: float,
+    k0: float,
+    eps: float,
+    mu: float,
+    c0: float,
+    clockwise: bool,
+    nu: FloatArray,
+    D: FloatArray,
+) -> None:
+    """The field (28) of a planar curve f = 0 from its geometry at y: ν (2,) [m/s] and Dν (2, 2) [1/s].
+
+    ν = −k f ∇f + c R∇f, k = k0/(|f| ‖∇f‖ + ε), c = c0 e^{−μ|f|}/‖∇f‖;
+    Dν = −f ∇f Dkᵀ − k ∇f∇fᵀ − k f H + R∇f Dcᵀ + c R H with H = ∇²f,
+    Dk = −(k²/k0)(‖∇f‖ sign(f) ∇f + |f| D‖∇f‖), Dc = c(−μ sign(f) ∇f −
+    D‖∇f‖/‖∇f‖), D‖∇f‖ = H∇f/‖∇f‖ and sign(0) = 0 (the kink of |f|);
+    R turns by +90° (−90° if ``clockwise``). (f, ∇f = (g1, g2), H = [[h11, h12],
+    [h12, h22]]) at y. The one (compiled) body of every planar curve's field.
+    """
+    n = max(math.sqrt(g1 * g1 + g2 * g2), 1e-12)
+    a = abs(f)
+    s = (f > 0.0) - (f < 0.0)
+    dn1, dn2 = (h11 * g1 + h12 * g2) / n, (h12 * g1 + h22 * g2) / n  # D‖∇f‖
+    k = k0 / (a * n + eps)
+    kk = -(k * k / k0)
+    dk1, dk2 = kk * (n * s * g1 + a * dn1), kk * (n * s * g2 + a * dn2)
+    c = c0 * math.exp(-mu * a) / n
+    dc1, dc2 = c * (-mu * s * g1 - dn1 / n), c * (-mu * s * g2 - dn2 / n)
+    sg = -1.0 if clockwise else 1.0  # R = sg [[0, −1], [1, 0]]
+    r1, r2 = -sg * g2, sg * g1  # R∇f
+    kf, cs = k * f, c * sg
+    nu[0] = -kf * g1 + c * r1
+    nu[1] = -kf * g2 + c * r2
+    D[0, 0] = -f * g1 * dk1 - k * g1 * g1 - kf * h11 + r1 * dc1 - cs * h12
+    D[0, 1] = -f * g1 * dk2 - k * g1 * g2 - kf * h12 + r1 * dc2 - cs * h22
+    D[1, 0] = -f * g2 * dk1 - k * g2 * g1 - kf * h12 + r2 * dc1 + cs * h11
+    D[1, 1] = -f * g2 * dk2 - k * g2 * g2 - kf * h22 + r2 * dc2 + cs * h12
 
 
 class ImplicitCurve2D(TaskField):
@@ -155,43 +201,17 @@ class ImplicitCurve2D(TaskField):
 
     # ------------------------------------------------------------ the field
     def velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(ν [m/s], Dν [1/s]) of (28) for the curve f = 0 at y [m]; see :meth:`velocity_and_jacobian2`."""
+        """(ν [m/s], Dν [1/s]) of (28) for the curve f = 0 at y [m] (:func:`curve_field_2d`)."""
         finite_point(self, y)
-        n0, n1, d00, d01, d10, d11 = self.velocity_and_jacobian2(float(y[0]), float(y[1]))
-        return np.array((n0, n1)), np.array((d00, d01, d10, d11)).reshape(2, 2)
+        f, g1, g2, h11, h12, h22 = self.surface(float(y[0]), float(y[1]))
+        nu, D = np.empty(2), np.empty((2, 2))
+        curve_field_2d(f, g1, g2, h11, h12, h22, self.k0, self.eps, self.mu, self.c0, self.clockwise, nu, D)
+        return nu, D
 
     def velocity_and_jacobian2(self, y0: float, y1: float) -> tuple[float, float, float, float, float, float]:
-        """(ν0, ν1 [m/s], Dν00, Dν01, Dν10, Dν11 [1/s]) of (28) at y = (y0, y1) [m], on floats.
-
-        ν = −k f ∇f + c R∇f, k = k0/(|f| ‖∇f‖ + ε), c = c0 e^{−μ|f|}/‖∇f‖;
-        Dν = −f ∇f Dkᵀ − k ∇f∇fᵀ − k f H + R∇f Dcᵀ + c R H with H = ∇²f,
-        Dk = −(k²/k0)(‖∇f‖ sign(f) ∇f + |f| D‖∇f‖), Dc = c(−μ sign(f) ∇f −
-        D‖∇f‖/‖∇f‖), D‖∇f‖ = H∇f/‖∇f‖ and sign(0) = 0 (the kink of |f|).
-        The field's one body, in scalar arithmetic: it runs once per controller
-        sample.
-        """
-        f, g1, g2, h11, h12, h22 = self.surface(y0, y1)
-        n = max(math.sqrt(g1 * g1 + g2 * g2), 1e-12)
-        a = abs(f)
-        s = (f > 0.0) - (f < 0.0)
-        k0, eps, mu = self.k0, self.eps, self.mu
-        dn1, dn2 = (h11 * g1 + h12 * g2) / n, (h12 * g1 + h22 * g2) / n  # D‖∇f‖
-        k = k0 / (a * n + eps)
-        kk = -(k * k / k0)
-        dk1, dk2 = kk * (n * s * g1 + a * dn1), kk * (n * s * g2 + a * dn2)
-        c = self.c0 * math.exp(-mu * a) / n
-        dc1, dc2 = c * (-mu * s * g1 - dn1 / n), c * (-mu * s * g2 - dn2 / n)
-        sg = -1.0 if self.clockwise else 1.0  # R = sg [[0, −1], [1, 0]]
-        r1, r2 = -sg * g2, sg * g1  # R∇f
-        kf, cs = k * f, c * sg
-        return (
-            -kf * g1 + c * r1,
-            -kf * g2 + c * r2,
-            -f * g1 * dk1 - k * g1 * g1 - kf * h11 + r1 * dc1 - cs * h12,
-            -f * g1 * dk2 - k * g1 * g2 - kf * h12 + r1 * dc2 - cs * h22,
-            -f * g2 * dk1 - k * g2 * g1 - kf * h12 + r2 * dc1 + cs * h11,
-            -f * g2 * dk2 - k * g2 * g2 - kf * h22 + r2 * dc2 + cs * h12,
-        )
+        """(ν0, ν1 [m/s], Dν00, Dν01, Dν10, Dν11 [1/s]) at y = (y0, y1) [m] as floats: the same body."""
+        nu, D = self.velocity_and_jacobian(np.array((y0, y1)))
+        return nu[0], nu[1], D[0, 0], D[0, 1], D[1, 0], D[1, 1]
 
     # ------------------------------------------------------------ geometry
     def distance(self, y: Any) -> float:

@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._checks import FloatArray
+from .._checks import FloatArray, rows
 from .._compiled import law, matvec, regular_inverse_into
 from ..exceptions import InputError
 from .base import (
@@ -192,6 +192,27 @@ class TaskToJointField(JointField):
             raise not_finite(self.field, y, nu, Dnu)
         self.last_singular = code == 1
         return theta, beta
+
+    def velocities(self, Q: Any) -> FloatArray:
+        """ϑ(q) of each row of Q, (n, nq) -> (n, nv) [rad/s]: the recorder's pass at the true states.
+
+        The same body (:func:`map_task_velocity`) at v = 0, after the cheaper
+        Pinocchio pass of y and J alone (no J̇: β is not needed here).
+        """
+        Q = rows(Q, self.nq, "Q", "configurations")
+        n, m = self.nv, self.field.dim
+        out, beta = np.empty((Q.shape[0], n)), np.empty(n)
+        zero, Jd = self._zero, np.zeros((m, n))
+        arm, ns, field = self._arm, self.nullspace, self.field
+        opts = (self.damping, ns is not None, self.sigma_min, self.singular_damping)
+        for i in range(Q.shape[0]):
+            q = Q[i]
+            y, J = arm.position_and_jacobian(q)
+            nu, Dnu = task_velocity(field, y)
+            tn = zero if ns is None else ns.velocity_and_rate(q, zero)[0]
+            if map_task_velocity(J, Jd, nu, Dnu, zero, tn, zero, *opts, out[i], beta) == 2:
+                raise not_finite(field, y, nu, Dnu)
+        return out
 
     def near_singular(self, q: Any) -> bool:
         """Whether J(q) is singular enough that the square, undamped mapping is damped at q."""
