@@ -81,3 +81,9 @@ def test_paper_run_measurement_options():
     assert exact.info["encoder_counts"] is None
     noisy = paper.paper_run(duration=0.2, noise_std=1e-4, seed=1)
     assert noisy.info["noise_std"] == 1e-4 and noisy.info["seed"] == 1
+
+
+def test_simulate_paper_takes_progress_as_an_override():
+    arm = vfc.paper_arm()
+    res = paper.simulate_paper(arm, paper.robust_controller(arm), duration=0.01, progress=False)
+    assert len(res) == 5

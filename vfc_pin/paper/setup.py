@@ -146,15 +146,8 @@ def simulate_paper(
         overrides: plant or measurement options replacing :func:`plant_options`'s.
     """
     q = np.deg2rad(Q0_DEG) if q0 is None else q0
-    return simulate(
-        plant,
-        controller,
-        q,
-        duration=duration,
-        sample_time=SAMPLE_TIME,
-        progress=False,
-        **plant_options(**overrides),
-    )
+    options = {"progress": False, **plant_options(**overrides)}  # (progress may be overridden too)
+    return simulate(plant, controller, q, duration=duration, sample_time=SAMPLE_TIME, **options)
 
 
 def paper_run(
