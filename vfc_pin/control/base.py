@@ -149,3 +149,41 @@ class Kernel:
     tau_command: int
     tau: int
     theta: int
+
+    @classmethod
+    def around(
+        cls,
+        C: FloatArray,
+        sample: Callable[[FloatArray, FloatArray], int],
+        publish: Callable[[], None],
+        names: tuple[str, ...],
+        rows: tuple[int, ...],
+        tau_command: int,
+        tau: int,
+        theta: int,
+    ) -> Kernel:
+        """A kernel whose ``sync`` calls ``publish`` (the buffer into the controller) once a sample ran."""
+        stepped: list[bool] = []
+
+        def run(q: FloatArray, v: FloatArray) -> int:
+            code = sample(q, v)
+            if not stepped:
+                stepped.append(True)
+            return code
+
+        def sync() -> None:
+            if stepped:
+                publish()
+
+        return cls(C, run, sync, names, rows, tau_command, tau, theta)
+
+
+def overrides_law(controller: Controller, base: type) -> bool:
+    """Whether ``controller`` is not a ``base`` or its class replaces ``step``, ``reset`` or ``internals``.
+
+    What a built-in's :meth:`Controller.kernel` asks before it offers its compiled body.
+    """
+    cls = type(controller)
+    return not isinstance(controller, base) or any(
+        getattr(cls, m) is not getattr(base, m) for m in ("step", "reset", "internals")
+    )

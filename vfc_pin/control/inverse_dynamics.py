@@ -13,7 +13,7 @@ from .._compiled import law, matvec
 from ..fields.base import JointField, joint_velocity
 from ..robot import COULOMB_WIDTH
 from ._friction import FRICTION_CODES, compensation, friction_option
-from .base import Controller, Kernel
+from .base import Controller, Kernel, overrides_law
 from .saturation import clip_into
 
 if TYPE_CHECKING:
@@ -144,22 +144,11 @@ class InverseDynamicsVFC(Controller):
 
         None when a subclass overrides ``step``, ``reset`` or ``internals``.
         """
-        cls = type(self)
-        if any(getattr(cls, m) is not getattr(InverseDynamicsVFC, m) for m in ("step", "reset", "internals")):
+        if overrides_law(self, InverseDynamicsVFC):
             return None
-        stepped: list[bool] = []
-
-        def sample(q: FloatArray, v: FloatArray) -> int:
-            code = self._sample(q, v)
-            if not stepped:
-                stepped.append(True)
-            return code
-
-        def sync() -> None:
-            if stepped:
-                self._publish()
-
-        return Kernel(self._C, sample, sync, ("e_r", "beta"), (ER, BETA), TAUC, TAU, THETA)
+        return Kernel.around(
+            self._C, self._sample, self._publish, ("e_r", "beta"), (ER, BETA), TAUC, TAU, THETA
+        )
 
     def __repr__(self) -> str:
         """Gains and field."""

@@ -13,7 +13,7 @@ from .._compiled import law, matvec
 from .._linalg import spd_inverse
 from ..exceptions import InputError
 from ..fields.base import JointField, joint_velocity
-from .base import Controller, Kernel
+from .base import Controller, Kernel, overrides_law
 from .saturation import clip_into
 
 if TYPE_CHECKING:
@@ -293,11 +293,7 @@ class _ObserverVFC(Controller):
         None when a subclass overrides the law (``step``, ``reset`` or
         ``internals``): it is then simulated by calling its own ``step``.
         """
-        cls = type(self)
-        base = PIVFC if self._pi_form else RobustVFC
-        if not isinstance(self, base) or any(
-            getattr(cls, m) is not getattr(base, m) for m in ("step", "reset", "internals")
-        ):
+        if overrides_law(self, PIVFC if self._pi_form else RobustVFC):
             return None
         C = self._C
         C[STATE], C[Z] = self._state(), self.z_arw
@@ -305,21 +301,7 @@ class _ObserverVFC(Controller):
         rows: tuple[int, ...] = (ER, BETA, ETA, STATE)
         if self.arw_gain is not None:
             names, rows = names + ("z_arw",), rows + (Z,)
-        stepped: list[bool] = []
-
-        def sample(q: FloatArray, v: FloatArray) -> int:
-            code = self._sample(q, v)
-            if not stepped:
-                stepped.append(True)
-            return code
-
-        def sync() -> None:
-            if stepped:
-                self._publish()
-            else:
-                self._set_state(C[STATE].copy())
-
-        return Kernel(C, sample, sync, names, rows, TAUC, TAU, THETA)
+        return Kernel.around(C, self._sample, self._publish, names, rows, TAUC, TAU, THETA)
 
 
 class RobustVFC(_ObserverVFC):
