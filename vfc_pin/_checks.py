@@ -245,6 +245,9 @@ def semi_axes(x: Any, name: str = "semi_axes") -> FloatArray:
     return ab
 
 
+_TINY = float(np.finfo(np.float64).tiny)
+
+
 def gain_matrix(x: Any, n: int, name: str, symmetric_pd: bool = True) -> FloatArray:
     """Return a gain as an (n, n) matrix: scalar -> s I, vector -> diag, matrix as is.
 
@@ -268,6 +271,12 @@ def gain_matrix(x: Any, n: int, name: str, symmetric_pd: bool = True) -> FloatAr
         if eig[0] <= 0.0:
             raise InputError(
                 f"{name} must be positive definite, its smallest eigenvalue is {eig[0]:.6g}", name
+            )
+        if eig[0] < _TINY:  # a subnormal gain: its inverse (the laws use K_r⁻¹, M̄⁻¹) overflows
+            raise InputError(
+                f"{name} has an eigenvalue {eig[0]:.6g}, below the smallest normal float64 {_TINY:.6g}: "
+                "its inverse overflows",
+                name,
             )
     return a
 

@@ -501,6 +501,9 @@ KNOWN = [
     ("Robot.from_urdf", "locked_joints", np.array("shoulder")),
     ("tuning.pi_gains", "Kr", [1.0, [2.0, 3.0]]),
     ("tuning.pi_gains", "Kr", [[1.0], [2.0, 3.0]]),
+    ("PIVFC", "Kr", 2.225073858507203e-309),  # (seed 4) a subnormal gain: K_r⁻¹ = inf
+    ("RobustVFC", "xi", 5e-324),
+    ("RobustVFC", "Mbar", 1e-310),
 ]
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -158,6 +159,8 @@ class _ObserverVFC(Controller):
         n = self.nv
         self.Kr = gain_matrix(Kr, n, "Kr")
         self.xi = positive_scalar(xi, "xi", "s")
+        if 1.0 / self.xi == math.inf:  # a subnormal ξ: η̄ = (w + e_r)/ξ overflows
+            raise InputError(f"xi = {self.xi!r} s is too small: 1/xi overflows", "xi")
         #: the callable M̄(q), or None for a constant M̄ (then ``Mbar`` is it)
         self.Mbar_fn: Callable[[FloatArray], Any] | None = None
         K = self._K = np.zeros((7, n, n))
