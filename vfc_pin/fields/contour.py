@@ -41,7 +41,7 @@ from . import _spline
 from ._closest_point import ClosestPoint
 from ._contour_inputs import Speed
 from ._trace import point_count
-from .base import TaskField, finite_point
+from .base import TaskField
 
 
 class Contour(TaskField):
@@ -329,8 +329,7 @@ class Contour(TaskField):
         b = ψ r − (2 c w/ℓ²) t̂ (from D(−φ r) = −φ(I − e p′p′ᵀ) + ψ r rᵀ,
         Dw = −(2w/ℓ²) r, ds*/dy = e p′ and Dt̂ = (p″ − (t̂·p″)t̂) e p′ᵀ/|p′|).
         """
-        finite_point(self, y)
-        if self.dim == 2:
+        if self.dim == 2:  # (a NaN or absurd y: refused by the closest-point search, naming y)
             y0, y1 = y.tolist()
             y2 = 0.0
         else:
