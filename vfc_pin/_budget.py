@@ -118,14 +118,26 @@ def check_memory(
     budget = memory_budget()
     if need <= budget.bytes:
         return
-    fit = largest(budget.bytes)
+    raise _over(
+        argument,
+        value,
+        shown,
+        f"needs about {gib(need)} of memory ({what})",
+        budget.describe(),
+        largest(budget.bytes),
+        hint,
+    )
+
+
+def _over(
+    argument: str, value: Any, shown: str | None, need: str, budget: str, fit: Any, hint: str
+) -> InputError:
+    """The error of :func:`check_memory` and :func:`check_time`: the request, its need, budget, what fits."""
     at_most = fit if isinstance(fit, str) else f"{argument} = {fit!r} fits"
     more = f"; {hint}" if hint else ""
     subject = shown if shown is not None else f"{argument} = {value!r}"
-    raise InputError(
-        f"{subject} needs about {gib(need)} of memory ({what}), more than the budget of "
-        f"{budget.describe()}: at most {at_most}{more}",
-        argument,
+    return InputError(
+        f"{subject} {need}, more than the budget of {budget}: at most {at_most}{more}", argument
     )
 
 
@@ -165,12 +177,12 @@ def check_time(
     """
     if seconds <= TIME_BUDGET:
         return
-    fit = largest(TIME_BUDGET)
-    at_most = fit if isinstance(fit, str) else f"{argument} = {fit!r} fits"
-    more = f"; {hint}" if hint else ""
-    subject = shown if shown is not None else f"{argument} = {value!r}"
-    raise InputError(
-        f"{subject} would take about {duration_text(seconds)} ({what}), more than the budget of "
-        f"{duration_text(TIME_BUDGET)} (vfc_pin._budget.TIME_BUDGET): at most {at_most}{more}",
+    raise _over(
         argument,
+        value,
+        shown,
+        f"would take about {duration_text(seconds)} ({what})",
+        f"{duration_text(TIME_BUDGET)} (vfc_pin._budget.TIME_BUDGET)",
+        largest(TIME_BUDGET),
+        hint,
     )
