@@ -179,28 +179,38 @@ def task_velocity(field: TaskField, y: FloatArray) -> tuple[FloatArray, FloatArr
     """
     out = field.velocity_and_jacobian(y)
     m = field.dim
-    if type(out) is tuple and len(out) == 2:
-        nu, Dnu = out
-        if (
-            type(nu) is np.ndarray
-            and type(Dnu) is np.ndarray
-            and nu.dtype is _F64
-            and Dnu.dtype is _F64
-            and nu.shape == (m,)
-            and Dnu.shape == (m, m)
-        ):
-            return nu, Dnu
+    if _float_pair(out, (m,), (m, m)):
+        return out  # type: ignore[no-any-return]
     return _converted_task_velocity(field, out, m)
+
+
+def _float_pair(out: Any, shape_a: tuple[int, ...], shape_b: tuple[int, ...]) -> bool:
+    """Whether ``out`` is a tuple of two float64 ndarrays of these shapes (the fields' cheap output test)."""
+    if type(out) is not tuple or len(out) != 2:
+        return False
+    a, b = out
+    return (
+        type(a) is np.ndarray
+        and type(b) is np.ndarray
+        and a.dtype is _F64
+        and b.dtype is _F64
+        and a.shape == shape_a
+        and b.shape == shape_b
+    )
+
+
+def _unpacked(out: Any, who: str, expected: str) -> tuple[Any, Any]:
+    """The two parts of a field's output, or InputError naming the field's method and the pair expected."""
+    try:
+        a, b = out
+    except (TypeError, ValueError):
+        raise InputError(f"{who} must return a pair ({expected}), got {describe(out)}", "field") from None
+    return a, b
 
 
 def _converted_task_velocity(field: TaskField, out: Any, m: int) -> tuple[FloatArray, FloatArray]:
     who = f"{type(field).__name__}.velocity_and_jacobian(y)"
-    try:
-        nu, Dnu = out
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{who} must return a pair (ν ({m},), Dν ({m}, {m})), got {describe(out)}", "field"
-        ) from None
+    nu, Dnu = _unpacked(out, who, f"ν ({m},), Dν ({m}, {m})")
     a = floats(nu, "field", f"ν, an ({m},) array [m/s]")
     D = floats(Dnu, "field", f"Dν, an ({m}, {m}) array [1/s]")
     if a.shape != (m,) or D.shape != (m, m):
@@ -223,17 +233,9 @@ def joint_velocity(field: JointField, q: FloatArray, v: FloatArray) -> tuple[Flo
     """
     out = field.velocity_and_rate(q, v)
     n = field.nv
-    if type(out) is tuple and len(out) == 2:
+    if _float_pair(out, (n,), (n,)):
         th, be = out
-        if (
-            type(th) is np.ndarray
-            and type(be) is np.ndarray
-            and th.dtype is _F64
-            and be.dtype is _F64
-            and th.shape == (n,)
-            and be.shape == (n,)
-            and math.isfinite(th.dot(th) + be.dot(be))
-        ):
+        if math.isfinite(th.dot(th) + be.dot(be)):
             return th, be
     return _converted_joint_velocity(field, out, n, q, v)
 
@@ -242,12 +244,7 @@ def _converted_joint_velocity(
     field: JointField, out: Any, n: int, q: FloatArray, v: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     who = f"{type(field).__name__}.velocity_and_rate(q, v)"
-    try:
-        th, be = out
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{who} must return a pair (ϑ ({n},), β ({n},)), got {describe(out)}", "field"
-        ) from None
+    th, be = _unpacked(out, who, f"ϑ ({n},), β ({n},)")
     a = floats(th, "field", f"ϑ, an ({n},) array [rad/s]")
     b = floats(be, "field", f"β, an ({n},) array [rad/s²]")
     if a.shape != (n,) or b.shape != (n,):
