@@ -45,7 +45,7 @@ def decide(B: np.ndarray, tau: np.ndarray, coulomb: bool) -> int:
 
     Sets F_c s = F_c sign(v) (0 at zero speed), te = τ − F_c s and the stage
     torque te − F_v v. Returns 0 if every joint with F_c > 0 slides (then
-    FREE = 1: the reference's free mode), else the bit mask Σ 2^i of those
+    FREE = 1: the free mode), else the bit mask Σ 2^i of those
     at rest, whose mode (FREE, the lock) the caller sets; ``coulomb`` False:
     no friction mode at all (returns 0).
     """
@@ -81,10 +81,11 @@ def holds(B: np.ndarray, r: np.ndarray, limit: np.ndarray) -> bool:
 def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float, vs: bool) -> int:
     """Stage k (0–3) of one classical RK4 step of length h from (B[Q], B[V]), given q̈ = a of stage k.
 
-    ``rk4`` of :func:`~vfc_pin.simulate.stick_slip.coulomb_advancer` with
-    ``exp`` False: stages 0–2 write the next stage's (q, v, torque) into
-    rows QS, VS, TS; stage 3 writes the step's end into QN, VN and returns
-    how many sliding joints' speed changed sign (v_end F_c s < 0), the others 0.
+    v₂ = v + h/2 a₁, v₃ = v + h/2 a₂, v₄ = v + h a₃, q_end = q + h/6 (v + 2v₂ + 2v₃ + v₄),
+    v_end = v + h/6 (a₁ + 2a₂ + 2a₃ + a₄) (the oracle: ``tests/oracles.py``). Stages 0–2
+    write the next stage's (q, v, torque) into rows QS, VS, TS; stage 3 writes
+    the step's end into QN, VN and returns how many sliding joints' speed
+    changed sign (v_end F_c s < 0), the others 0.
     The acceleration is masked by FREE (the stuck joints' q̈ = 0). Not
     ``vs``: the positions are increments in row DQ instead (QS: q ⊕ DQ; QN: q ⊕ DQ).
     """
@@ -149,8 +150,8 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float, vs: bool) -> int:
 def etd_stage(B: np.ndarray, a: np.ndarray, k: int, W: np.ndarray, vs: bool) -> int:
     """Stage k (0–3) of one ETDRK4 step (weights W: ``etd_weights``) from (B[Q], B[V]); as :func:`rk4_stage`.
 
-    ``rk4`` of :func:`~vfc_pin.simulate.stick_slip.coulomb_advancer` with
-    ``exp`` True, term by term: n1 = a1 + d0 v, then the stages a, b, c.
+    Cox & Matthews' scheme on q̇ = v, v̇ = −d0 v + n (the oracle: ``tests/oracles.py``),
+    term by term: n1 = a1 + d0 v, then the stages a, b, c.
     Not ``vs``: increments in row DQ, from q, except stage c's, from q_a
     (the driver keeps q_a = q ⊕ the stage-a increment).
     """
