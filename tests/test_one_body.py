@@ -21,6 +21,7 @@ from vfc_pin.control._friction import FRICTION_CODES
 from vfc_pin.control.saturation import clip_into
 from vfc_pin.fields.base import damped_level_into
 from vfc_pin.fields.task_to_joint import map_task_velocity
+from vfc_pin.simulate.sensors import encoder_reading
 
 from . import oracles
 
@@ -206,6 +207,30 @@ def test_the_clip_is_numpys_and_keeps_nan():
     np.testing.assert_array_equal(out, np.clip(tau, -lim, lim))
     tau[3] = np.nan
     assert not clip_into(tau, lim, True, out) and np.isnan(out[3])
+
+
+@pytest.mark.parametrize("body", both(encoder_reading), ids=["compiled", "python"])
+@pytest.mark.parametrize("quantize", [False, True], ids=["exact", "encoders"])
+@pytest.mark.parametrize("backward", [False, True], ids=["true_v", "backward"])
+def test_the_sensors_are_their_oracle(body, quantize, backward):
+    """The encoders, noise and backward difference: Δ·round(a/Δ) + n, (q_m − q_prev)/T_s, as NumPy says."""
+    rng = np.random.default_rng(3)
+    n, Ts = 7, 1e-3
+    a, v, prev, noise = (
+        rng.uniform(-3, 3, n),
+        rng.standard_normal(n),
+        rng.uniform(-3, 3, n),
+        rng.normal(0, 1e-3, n),
+    )
+    step = 2 * np.pi / rng.integers(100, 100000, n)
+    qm, vm = np.empty(n), np.empty(n)
+    body(a, step, 1 / step, quantize, noise, prev, 1 / Ts, backward, v, qm, vm)
+    want = (step * np.round(a * (1 / step)) if quantize else a) + noise
+    np.testing.assert_array_equal(qm, want)
+    np.testing.assert_array_equal(vm, (want - prev) * (1 / Ts) if backward else v)
+    half = np.array([0.5, 1.5, -0.5, 2.5, -2.5, 3.5, 0.49999999999999994])  # half to even, as np.round
+    body(half, np.ones(n), np.ones(n), True, np.zeros(n), prev, 1.0, False, v, qm, vm)
+    np.testing.assert_array_equal(qm, np.round(half))
 
 
 def test_without_numba_the_same_bodies_run_as_python():
