@@ -86,6 +86,30 @@ from vfc_pin._checks import FloatArray  # noqa: E402
 from vfc_pin.simulate.stick_slip import break_away, etd_weights, locate_stop, locker  # noqa: E402
 
 
+def space_curve(G, k0, eps, mu, c0, sgn):
+    """ν and Dν of a space curve's field (ImplicitCurve3D) from its geometry, in the matrix form."""
+    f = G[:2]
+    g = [G[2:5], G[5:8]]
+    H = [G[8:17].reshape(3, 3), G[17:26].reshape(3, 3)]
+
+    def skew(a):
+        return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+    nrm = [max(np.linalg.norm(gi), 1e-12) for gi in g]
+    k = [k0 / (abs(f[i]) * nrm[i] + eps) for i in range(2)]
+    t = sgn * np.cross(g[0], g[1])
+    nt = max(np.linalg.norm(t), 1e-12)
+    c = c0 * np.exp(-mu * (abs(f[0]) + abs(f[1]))) / nt
+    nu = c * t - k[0] * f[0] * g[0] - k[1] * f[1] * g[1]
+    Dt = sgn * (-skew(g[1]) @ H[0] + skew(g[0]) @ H[1])
+    Dc = c * (-mu * (np.sign(f[0]) * g[0] + np.sign(f[1]) * g[1]) - t @ Dt / nt**2)
+    D = np.outer(t, Dc) + c * Dt
+    for i in range(2):
+        w = (k[i] ** 2 / k0) * ((f[i] * abs(f[i]) / nrm[i]) * H[i] @ g[i] - eps * g[i])
+        D += np.outer(g[i], w) - k[i] * f[i] * H[i]
+    return nu, D
+
+
 def coulomb_advancer(plant):
     """The stick-slip plant's advancer written with NumPy: the oracle of ``stick_slip.coulomb_advancer``.
 

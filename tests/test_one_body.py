@@ -20,6 +20,8 @@ from vfc_pin.control import robust as rb
 from vfc_pin.control._friction import FRICTION_CODES
 from vfc_pin.control.saturation import clip_into
 from vfc_pin.fields.base import damped_level_into
+from vfc_pin.fields.implicit_curve_3d import curve_field_3d
+from vfc_pin.fields.joint_point_attractor import joint_attraction
 from vfc_pin.fields.task_to_joint import map_task_velocity
 from vfc_pin.simulate.sensors import encoder_reading
 
@@ -207,6 +209,42 @@ def test_the_clip_is_numpys_and_keeps_nan():
     np.testing.assert_array_equal(out, np.clip(tau, -lim, lim))
     tau[3] = np.nan
     assert not clip_into(tau, lim, True, out) and np.isnan(out[3])
+
+
+@pytest.mark.parametrize("body", both(joint_attraction), ids=["compiled", "python"])
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("diagonal", [False, True], ids=["full", "diagonal"])
+def test_the_joint_attractor_is_its_oracle(body, n, diagonal):
+    """ϑ = K_ϑ(q_d − q), β = −K_ϑ v (Remark 3), and the NaN codes that name q or v."""
+    rng = np.random.default_rng(n)
+    K = np.diag(rng.uniform(0.5, 3, n)) if diagonal else spd(rng, n)
+    qd, q, v = rng.normal(size=(3, n))
+    th, be = np.empty(n), np.empty(n)
+    assert body(K, diagonal, qd, q, v, -1.0, th, be) == 0
+    close(th, K @ (qd - q))
+    close(be, -(K @ v))
+    if diagonal:  # elementwise: the same bits as NumPy's k * (q_d − q)
+        np.testing.assert_array_equal(th, np.diag(K) * (qd - q))
+    q[1] = np.nan
+    assert body(K, diagonal, qd, q, v, -1.0, th, be) == 1
+    q[1], v[-1] = 0.0, np.inf
+    assert body(K, diagonal, qd, q, v, -1.0, th, be) == 2
+
+
+@pytest.mark.parametrize("body", both(curve_field_3d), ids=["compiled", "python"])
+def test_the_space_curve_field_is_its_oracle(body):
+    """curve_field_3d against the matrix form of its docstring (tests/oracles.py), at random geometries."""
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        G = rng.normal(size=26)
+        G[8:17] = (lambda A: (A + A.T).ravel())(rng.normal(size=(3, 3)))
+        G[17:26] = (lambda A: (A + A.T).ravel())(rng.normal(size=(3, 3)))
+        k0, eps, mu, c0, sgn = 0.1, 0.005, 20.0 * rng.uniform(), 0.1, rng.choice([-1.0, 1.0])
+        nu, D = np.empty(3), np.empty((3, 3))
+        body(G, k0, eps, mu, c0, sgn, nu, D)
+        nu_o, D_o = oracles.space_curve(G, k0, eps, mu, c0, sgn)
+        close(nu, nu_o)
+        close(D, D_o)
 
 
 @pytest.mark.parametrize("body", both(encoder_reading), ids=["compiled", "python"])

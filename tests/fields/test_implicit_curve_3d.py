@@ -239,12 +239,37 @@ def test_generic_matches_oracle_with_curved_second_surface(rng):
 
 
 def test_helpers():
-    a, b = [0.3, -1.2, 2.0], [1.5, 0.4, -0.7]
-    np.testing.assert_allclose(ic3._cross(a, b, -2.0), -2.0 * np.cross(a, b), rtol=1e-15)
-    M = np.random.default_rng(1).normal(size=(3, 3))
-    np.testing.assert_allclose(ic3._matvec(M.tolist(), b), M @ b, rtol=1e-15)
-    assert (ic3._sign(0.0), ic3._sign(-0.0), ic3._sign(1e-300), ic3._sign(-2.0)) == (0.0, 0.0, 1.0, -1.0)
-    assert ic3._norm([0.0, 0.0, 0.0]) == 1e-12 and ic3._norm([3.0, 0.0, 4.0]) == 5.0
+    for sign in (ic3._sign, ic3._sign.py_func):  # compiled, and as the Python that runs without numba
+        assert (sign(0.0), sign(-0.0), sign(1e-300), sign(-2.0)) == (0.0, 0.0, 1.0, -1.0)
+
+
+def test_the_circle_geometry_is_sphere_and_plane():
+    """sphere_and_plane's G against the surfaces' definitions (f1 = |d|² − r², f2 = n̂·d)."""
+    rng = np.random.default_rng(4)
+    c, n, r = rng.normal(size=3), rng.normal(size=3), 0.3
+    n /= np.linalg.norm(n)
+    for body in (ic3.sphere_and_plane, ic3.sphere_and_plane.py_func):
+        y, G = rng.normal(size=3), np.full(ic3.GEOMETRY, np.nan)
+        body(y, c, n, r * r, G)
+        d = y - c
+        want = np.concatenate([[d @ d - r * r, n @ d], 2 * d, n, (2 * np.eye(3)).ravel(), np.zeros(9)])
+        np.testing.assert_allclose(G, want, rtol=1e-15, atol=1e-15)
+
+
+def test_a_subclass_with_its_own_surfaces_gets_them():
+    """A Circle3D subclass overriding surfaces() gets its own geometry, not the compiled circle's."""
+    base = circle_3d(center=(0.0, 0.0, 0.0), radius=0.5)
+
+    class Shifted(type(base)):
+        def surfaces(self, y):
+            return super().surfaces(y - np.array([0.1, 0.0, 0.0]))
+
+    shifted = Shifted(center=(0.0, 0.0, 0.0), radius=0.5)
+    y = np.array([0.3, 0.2, 0.05])
+    np.testing.assert_array_equal(
+        shifted.velocity_and_jacobian(y)[0], base.velocity_and_jacobian(y - [0.1, 0, 0])[0]
+    )
+    assert not np.allclose(shifted.velocity_and_jacobian(y)[0], base.velocity_and_jacobian(y)[0])
 
 
 # --------------------------------------------------------------------------- public behaviour of circle_3d

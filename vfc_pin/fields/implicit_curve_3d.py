@@ -3,49 +3,102 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from .._checks import FloatArray, flag, positive_scalar, real, rows, vector
 from .._checks import semi_axes as checked_semi_axes
+from .._compiled import law
 from ..exceptions import InputError
 from ._trace import point_count, trace_closed_curve
 from .base import TaskField, finite_point
 from .implicit_curve_2d import _H_GRAD, _H_HESS_FROM_F, _H_HESS_FROM_GRAD, _array, _scalar
 
 
+@law
 def _sign(x: float) -> float:
-    """sign(x) with sign(0) = 0, as a Python float."""
-    return float((x > 0.0) - (x < 0.0))
-
-
-def _norm(a: Sequence[float]) -> float:
-    """‖a‖ of a 3-vector of floats, at least 1e-12 (the fields' floor for ‖∇f‖ and ‖t‖)."""
-    return max(math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), 1e-12)
-
-
-def _cross(a: Sequence[float], b: Sequence[float], s: float) -> tuple[float, float, float]:
-    """s (a × b) for 3-vectors of floats."""
-    return (
-        s * (a[1] * b[2] - a[2] * b[1]),
-        s * (a[2] * b[0] - a[0] * b[2]),
-        s * (a[0] * b[1] - a[1] * b[0]),
-    )
-
-
-def _matvec(H: Sequence[Sequence[float]], a: Sequence[float]) -> tuple[float, float, float]:
-    """H a for a 3 x 3 matrix given by rows and a 3-vector, on floats."""
-    return (
-        H[0][0] * a[0] + H[0][1] * a[1] + H[0][2] * a[2],
-        H[1][0] * a[0] + H[1][1] * a[1] + H[1][2] * a[2],
-        H[2][0] * a[0] + H[2][1] * a[1] + H[2][2] * a[2],
-    )
+    """sign(x) with sign(0) = 0, as a float."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
+
+
+#: the geometry vector of :func:`curve_field_3d`: f1, f2, ∇f1 (3), ∇f2 (3), ∇²f1 and ∇²f2 by rows (9 each)
+GEOMETRY = 26
+
+
+@law
+def curve_field_3d(
+    G: FloatArray, k0: float, eps: float, mu: float, c0: float, sgn: float, nu: FloatArray, D: FloatArray
+) -> None:
+    """The field of a space curve f1 = f2 = 0 from its geometry G at y: ν (3,) [m/s], Dν (3, 3) [1/s].
+
+    ν = c t − k1 f1 ∇f1 − k2 f2 ∇f2, t = σ ∇f1 × ∇f2 (σ = ``sgn`` = ±1),
+    k_i = k0 / (|f_i| ‖∇f_i‖ + ε), c = c0 exp(−μ(|f1| + |f2|)) / ‖t‖
+    (:class:`ImplicitCurve3D`). With f sign(f) = |f|,
+    D(−k f ∇f) = ∇f wᵀ − k f H, w = (k²/k0)((f|f|/‖∇f‖) H∇f − ε∇f);
+    Dt = σ(−[∇f2]× H1 + [∇f1]× H2), tᵀ[a]× = (t × a)ᵀ;
+    Dc = c(−μ(sign(f1)∇f1 + sign(f2)∇f2) − tᵀDt/‖t‖²) with sign(0) = 0 (the
+    kink of |f_i| on each whole surface, not only on the curve). So
+    Dν = ∇f1 w1ᵀ + ∇f2 w2ᵀ + t Dcᵀ + (−k1 f1 I − cσ[∇f2]×) H1 + (−k2 f2 I + cσ[∇f1]×) H2.
+    G (:data:`GEOMETRY`,) = (f1, f2, ∇f1, ∇f2, ∇²f1, ∇²f2 by rows). The one
+    (compiled) body of every space curve's field.
+    """
+    f1, f2 = G[0], G[1]
+    ax, ay, az, bx, by, bz = G[2], G[3], G[4], G[5], G[6], G[7]  # a = ∇f1, b = ∇f2
+    A00, A01, A02, A10, A11, A12, A20, A21, A22 = G[8], G[9], G[10], G[11], G[12], G[13], G[14], G[15], G[16]
+    B00, B01, B02 = G[17], G[18], G[19]
+    B10, B11, B12 = G[20], G[21], G[22]
+    B20, B21, B22 = G[23], G[24], G[25]
+    n1 = max(math.sqrt(ax * ax + ay * ay + az * az), 1e-12)
+    n2 = max(math.sqrt(bx * bx + by * by + bz * bz), 1e-12)
+    a1, a2 = abs(f1), abs(f2)
+    k1 = k0 / (a1 * n1 + eps)
+    k2 = k0 / (a2 * n2 + eps)
+    # w_i = p_i H_i ∇f_i − q_i ∇f_i
+    p1, q1 = (k1 * k1 / k0) * (f1 * a1 / n1), (k1 * k1 / k0) * eps
+    p2, q2 = (k2 * k2 / k0) * (f2 * a2 / n2), (k2 * k2 / k0) * eps
+    w1x = p1 * (A00 * ax + A01 * ay + A02 * az) - q1 * ax
+    w1y = p1 * (A10 * ax + A11 * ay + A12 * az) - q1 * ay
+    w1z = p1 * (A20 * ax + A21 * ay + A22 * az) - q1 * az
+    w2x = p2 * (B00 * bx + B01 * by + B02 * bz) - q2 * bx
+    w2y = p2 * (B10 * bx + B11 * by + B12 * bz) - q2 * by
+    w2z = p2 * (B20 * bx + B21 * by + B22 * bz) - q2 * bz
+    tx, ty, tz = sgn * (ay * bz - az * by), sgn * (az * bx - ax * bz), sgn * (ax * by - ay * bx)
+    nt = max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-12)
+    c = c0 * math.exp(-mu * (a1 + a2)) / nt
+    # tᵀDt = σ(H1 (∇f2 × t) + H2 (t × ∇f1)), the Hessians symmetric
+    ux, uy, uz = sgn * (by * tz - bz * ty), sgn * (bz * tx - bx * tz), sgn * (bx * ty - by * tx)
+    vx, vy, vz = sgn * (ty * az - tz * ay), sgn * (tz * ax - tx * az), sgn * (tx * ay - ty * ax)
+    s1, s2, it2 = mu * _sign(f1), mu * _sign(f2), 1.0 / (nt * nt)
+    dcx = c * (-(s1 * ax + s2 * bx) - (A00 * ux + A01 * uy + A02 * uz + B00 * vx + B01 * vy + B02 * vz) * it2)
+    dcy = c * (-(s1 * ay + s2 * by) - (A10 * ux + A11 * uy + A12 * uz + B10 * vx + B11 * vy + B12 * vz) * it2)
+    dcz = c * (-(s1 * az + s2 * bz) - (A20 * ux + A21 * uy + A22 * uz + B20 * vx + B21 * vy + B22 * vz) * it2)
+    e1, e2, cs = k1 * f1, k2 * f2, c * sgn
+    nu[0], nu[1], nu[2] = c * tx - e1 * ax - e2 * bx, c * ty - e1 * ay - e2 * by, c * tz - e1 * az - e2 * bz
+    # column j of −cσ[∇f2]× H1 + cσ[∇f1]× H2 is cσ(H1_j × ∇f2 + ∇f1 × H2_j) (H_j its j-th column)
+    Cx0 = cs * ((A10 * bz - A20 * by) + (ay * B20 - az * B10))
+    Cy0 = cs * ((A20 * bx - A00 * bz) + (az * B00 - ax * B20))
+    Cz0 = cs * ((A00 * by - A10 * bx) + (ax * B10 - ay * B00))
+    Cx1 = cs * ((A11 * bz - A21 * by) + (ay * B21 - az * B11))
+    Cy1 = cs * ((A21 * bx - A01 * bz) + (az * B01 - ax * B21))
+    Cz1 = cs * ((A01 * by - A11 * bx) + (ax * B11 - ay * B01))
+    Cx2 = cs * ((A12 * bz - A22 * by) + (ay * B22 - az * B12))
+    Cy2 = cs * ((A22 * bx - A02 * bz) + (az * B02 - ax * B22))
+    Cz2 = cs * ((A02 * by - A12 * bx) + (ax * B12 - ay * B02))
+    D[0, 0] = ax * w1x + bx * w2x + tx * dcx - e1 * A00 - e2 * B00 + Cx0
+    D[0, 1] = ax * w1y + bx * w2y + tx * dcy - e1 * A01 - e2 * B01 + Cx1
+    D[0, 2] = ax * w1z + bx * w2z + tx * dcz - e1 * A02 - e2 * B02 + Cx2
+    D[1, 0] = ay * w1x + by * w2x + ty * dcx - e1 * A10 - e2 * B10 + Cy0
+    D[1, 1] = ay * w1y + by * w2y + ty * dcy - e1 * A11 - e2 * B11 + Cy1
+    D[1, 2] = ay * w1z + by * w2z + ty * dcz - e1 * A12 - e2 * B12 + Cy2
+    D[2, 0] = az * w1x + bz * w2x + tz * dcx - e1 * A20 - e2 * B20 + Cz0
+    D[2, 1] = az * w1y + bz * w2y + tz * dcy - e1 * A21 - e2 * B21 + Cz1
+    D[2, 2] = az * w1z + bz * w2z + tz * dcz - e1 * A22 - e2 * B22 + Cz2
 
 
 class ImplicitCurve3D(TaskField):
@@ -99,6 +152,7 @@ class ImplicitCurve3D(TaskField):
         self.mu = positive_scalar(mu, "mu", allow_zero=True)
         self.eps = positive_scalar(eps, "eps")
         self.reverse = flag(reverse, "reverse")
+        self._sgn = -1.0 if self.reverse else 1.0
         self.start = None if start is None else vector(start, 3, "start", "(3,) a point near the curve")
         self.name = name
 
@@ -160,77 +214,16 @@ class ImplicitCurve3D(TaskField):
         )
 
     def velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(ν, Dν) of the space curve's field at y [m]: ν [m/s], Dν [1/s].
-
-        ν = c t − k1 f1 ∇f1 − k2 f2 ∇f2 (class docstring). With f sign(f) = |f|,
-        D(−k f ∇f) = ∇f wᵀ − k f H, w = (k²/k0)((f|f|/‖∇f‖) H∇f − ε∇f);
-        Dt = σ(−[∇f2]× H1 + [∇f1]× H2) (σ = ±1 the orientation), tᵀ[a]× = (t × a)ᵀ,
-        Dc = c(−μ(sign(f1)∇f1 + sign(f2)∇f2) − tᵀDt/‖t‖²) with sign(0) = 0. So
-        Dν = ∇f1 w1ᵀ + ∇f2 w2ᵀ + t Dcᵀ + (−k1 f1 I − cσ[∇f2]×) H1 + (−k2 f2 I + cσ[∇f1]×) H2.
-        Scalar arithmetic on 3-tuples: this runs once per controller sample.
-        """
+        """(ν [m/s], Dν [1/s]) of the space curve at y [m]: :func:`curve_field_3d` on :meth:`surfaces`."""
         finite_point(self, y)
-        f1, f2, (ax, ay, az), (bx, by, bz), H1, H2 = self.surfaces(y)  # a = ∇f1, b = ∇f2
-        (A00, A01, A02), (A10, A11, A12), (A20, A21, A22) = H1
-        (B00, B01, B02), (B10, B11, B12), (B20, B21, B22) = H2
-        k0, eps, mu = self.k0, self.eps, self.mu
-        n1 = max(math.sqrt(ax * ax + ay * ay + az * az), 1e-12)
-        n2 = max(math.sqrt(bx * bx + by * by + bz * bz), 1e-12)
-        a1, a2 = abs(f1), abs(f2)
-        k1 = k0 / (a1 * n1 + eps)
-        k2 = k0 / (a2 * n2 + eps)
-        # w_i = p_i H_i ∇f_i − q_i ∇f_i
-        p1, q1 = (k1 * k1 / k0) * (f1 * a1 / n1), (k1 * k1 / k0) * eps
-        p2, q2 = (k2 * k2 / k0) * (f2 * a2 / n2), (k2 * k2 / k0) * eps
-        w1x = p1 * (A00 * ax + A01 * ay + A02 * az) - q1 * ax
-        w1y = p1 * (A10 * ax + A11 * ay + A12 * az) - q1 * ay
-        w1z = p1 * (A20 * ax + A21 * ay + A22 * az) - q1 * az
-        w2x = p2 * (B00 * bx + B01 * by + B02 * bz) - q2 * bx
-        w2y = p2 * (B10 * bx + B11 * by + B12 * bz) - q2 * by
-        w2z = p2 * (B20 * bx + B21 * by + B22 * bz) - q2 * bz
-        sgn = -1.0 if self.reverse else 1.0
-        tx, ty, tz = sgn * (ay * bz - az * by), sgn * (az * bx - ax * bz), sgn * (ax * by - ay * bx)
-        nt = max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-12)
-        c = self.c0 * math.exp(-mu * (a1 + a2)) / nt
-        # tᵀDt = σ(H1 (∇f2 × t) + H2 (t × ∇f1)), the Hessians symmetric
-        ux, uy, uz = sgn * (by * tz - bz * ty), sgn * (bz * tx - bx * tz), sgn * (bx * ty - by * tx)
-        vx, vy, vz = sgn * (ty * az - tz * ay), sgn * (tz * ax - tx * az), sgn * (tx * ay - ty * ax)
-        s1, s2, it2 = mu * _sign(f1), mu * _sign(f2), 1.0 / (nt * nt)
-        dcx = c * (
-            -(s1 * ax + s2 * bx) - (A00 * ux + A01 * uy + A02 * uz + B00 * vx + B01 * vy + B02 * vz) * it2
-        )
-        dcy = c * (
-            -(s1 * ay + s2 * by) - (A10 * ux + A11 * uy + A12 * uz + B10 * vx + B11 * vy + B12 * vz) * it2
-        )
-        dcz = c * (
-            -(s1 * az + s2 * bz) - (A20 * ux + A21 * uy + A22 * uz + B20 * vx + B21 * vy + B22 * vz) * it2
-        )
-        e1, e2, cs = k1 * f1, k2 * f2, c * sgn
-        nu = np.array((c * tx - e1 * ax - e2 * bx, c * ty - e1 * ay - e2 * by, c * tz - e1 * az - e2 * bz))
-        # column j of −cσ[∇f2]× H1 + cσ[∇f1]× H2 is cσ(H1_j × ∇f2 + ∇f1 × H2_j) (H_j its j-th column)
-        Cx0 = cs * ((A10 * bz - A20 * by) + (ay * B20 - az * B10))
-        Cy0 = cs * ((A20 * bx - A00 * bz) + (az * B00 - ax * B20))
-        Cz0 = cs * ((A00 * by - A10 * bx) + (ax * B10 - ay * B00))
-        Cx1 = cs * ((A11 * bz - A21 * by) + (ay * B21 - az * B11))
-        Cy1 = cs * ((A21 * bx - A01 * bz) + (az * B01 - ax * B21))
-        Cz1 = cs * ((A01 * by - A11 * bx) + (ax * B11 - ay * B01))
-        Cx2 = cs * ((A12 * bz - A22 * by) + (ay * B22 - az * B12))
-        Cy2 = cs * ((A22 * bx - A02 * bz) + (az * B02 - ax * B22))
-        Cz2 = cs * ((A02 * by - A12 * bx) + (ax * B12 - ay * B02))
-        D = np.array(
-            (
-                ax * w1x + bx * w2x + tx * dcx - e1 * A00 - e2 * B00 + Cx0,
-                ax * w1y + bx * w2y + tx * dcy - e1 * A01 - e2 * B01 + Cx1,
-                ax * w1z + bx * w2z + tx * dcz - e1 * A02 - e2 * B02 + Cx2,
-                ay * w1x + by * w2x + ty * dcx - e1 * A10 - e2 * B10 + Cy0,
-                ay * w1y + by * w2y + ty * dcy - e1 * A11 - e2 * B11 + Cy1,
-                ay * w1z + by * w2z + ty * dcz - e1 * A12 - e2 * B12 + Cy2,
-                az * w1x + bz * w2x + tz * dcx - e1 * A20 - e2 * B20 + Cz0,
-                az * w1y + bz * w2y + tz * dcy - e1 * A21 - e2 * B21 + Cz1,
-                az * w1z + bz * w2z + tz * dcz - e1 * A22 - e2 * B22 + Cz2,
-            )
-        ).reshape(3, 3)
+        nu, D = np.empty(3), np.empty((3, 3))
+        curve_field_3d(self._geometry(y), self.k0, self.eps, self.mu, self.c0, self._sgn, nu, D)
         return nu, D
+
+    def _geometry(self, y: FloatArray) -> FloatArray:
+        """:meth:`surfaces` at y packed as :func:`curve_field_3d`'s G (:data:`GEOMETRY`,)."""
+        f1, f2, g1, g2, H1, H2 = self.surfaces(y)
+        return np.array((f1, f2, *g1, *g2, *H1[0], *H1[1], *H1[2], *H2[0], *H2[1], *H2[2]), dtype=float)
 
     def levels(self, y: Any) -> FloatArray:
         """(f1(y), f2(y))."""
@@ -282,6 +275,22 @@ def _frame(normal: Any, name: str) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 _TWO_I: Mat3 = ((2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0))
 _ZERO3: Mat3 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+@law
+def sphere_and_plane(y: FloatArray, c: FloatArray, n: FloatArray, r2: float, G: FloatArray) -> None:
+    """G of :func:`curve_field_3d` for the sphere |y − c|² = r² [m²] and the plane n̂·(y − c) = 0 [m].
+
+    f1 = |d|² − r², ∇f1 = 2d, ∇²f1 = 2I; f2 = n̂·d, ∇f2 = n̂, ∇²f2 = 0 (d = y − c).
+    """
+    dx, dy, dz = y[0] - c[0], y[1] - c[1], y[2] - c[2]
+    G[0] = dx * dx + dy * dy + dz * dz - r2
+    G[1] = n[0] * dx + n[1] * dy + n[2] * dz
+    G[2], G[3], G[4] = 2.0 * dx, 2.0 * dy, 2.0 * dz
+    G[5], G[6], G[7] = n[0], n[1], n[2]
+    for i in range(8, GEOMETRY):
+        G[i] = 0.0
+    G[8] = G[12] = G[16] = 2.0
 
 
 class Circle3D(ImplicitCurve3D):
@@ -337,25 +346,22 @@ class Circle3D(ImplicitCurve3D):
             **kw,
         )
         self.center, self.radius, self.normal = c, r, n
-        cx, cy, cz = c.tolist()
-        nx, ny, nz = n.tolist()
-        self._c, self._n = (cx, cy, cz), (nx, ny, nz)
         self._r2 = r * r
 
     def surfaces(self, y: FloatArray) -> tuple[float, float, Vec3, Vec3, Mat3, Mat3]:
         """Sphere and plane: f1 = |d|² − r², ∇f1 = 2d, ∇²f1 = 2I, f2 = n̂·d, ∇f2 = n̂ (d = y − c)."""
-        cx, cy, cz = self._c
-        nx, ny, nz = self._n
-        yx, yy, yz = y.tolist()
-        dx, dy, dz = yx - cx, yy - cy, yz - cz
-        return (
-            dx * dx + dy * dy + dz * dz - self._r2,
-            nx * dx + ny * dy + nz * dz,
-            (2.0 * dx, 2.0 * dy, 2.0 * dz),
-            self._n,
-            _TWO_I,
-            _ZERO3,
-        )
+        G = np.empty(GEOMETRY)
+        sphere_and_plane(y, self.center, self.normal, self._r2, G)
+        g = G.tolist()
+        return g[0], g[1], (g[2], g[3], g[4]), (g[5], g[6], g[7]), _TWO_I, _ZERO3
+
+    def _geometry(self, y: FloatArray) -> FloatArray:
+        """G of :func:`curve_field_3d` by :func:`sphere_and_plane`, unless a subclass has its own surfaces."""
+        if type(self).surfaces is not Circle3D.surfaces:
+            return super()._geometry(y)
+        G = np.empty(GEOMETRY)
+        sphere_and_plane(y, self.center, self.normal, self._r2, G)
+        return G
 
     def distance(self, y: Any) -> float:
         """Exact distance [m] to the circle: √(h² + (ρ − r)²), h = n̂·(y − c), ρ = ‖y − c − h n̂‖."""
