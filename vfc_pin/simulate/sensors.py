@@ -89,7 +89,7 @@ class Sensors:
             q_meas = self.measure_q(q)
             return q_meas, self.measure_v(q_meas, v)
         qm, vm = np.empty_like(q), np.empty_like(v)
-        prev = self.q_prev if self.backward else q
+        prev = q if self.q_prev is None else self.q_prev  # (unread without the backward difference)
         encoder_reading(
             q, *self._counts(), self._noise(q.shape[0]), prev, self.inv_Ts, self.backward, v, qm, vm
         )
