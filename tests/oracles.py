@@ -86,6 +86,18 @@ from vfc_pin._checks import FloatArray  # noqa: E402
 from vfc_pin.simulate.stick_slip import break_away, etd_weights, locate_stop, locker  # noqa: E402
 
 
+def point_attractor(K, y_d, y, s):
+    """ν = s tanh(|u|/s) u/|u| (or u), u = K(y_d − y), and its Jacobian, as the NumPy it was."""
+    u, Du = K @ (y_d - y), -K
+    r = float(np.linalg.norm(u))
+    if s == 0.0 or r < 1e-9 * s:
+        return u, Du
+    th = np.tanh(r / s)
+    phi = s * th / r
+    dphi_dr = (1.0 - th * th) / r - s * th / (r * r)
+    return phi * u, phi * Du + np.outer(u, dphi_dr * ((u / r) @ Du))
+
+
 def space_curve(G, k0, eps, mu, c0, sgn):
     """ν and Dν of a space curve's field (ImplicitCurve3D) from its geometry, in the matrix form."""
     f = G[:2]

@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-from vfc_pin._compiled import COMPILED, regular_inverse_into
+from vfc_pin._compiled import COMPILED, regular_inverse_into, spd_into
 from vfc_pin.control import inverse_dynamics as ex
 from vfc_pin.control import robust as rb
 from vfc_pin.control._friction import FRICTION_CODES
@@ -22,6 +22,7 @@ from vfc_pin.control.saturation import clip_into
 from vfc_pin.fields.base import damped_level_into
 from vfc_pin.fields.implicit_curve_3d import curve_field_3d
 from vfc_pin.fields.joint_point_attractor import joint_attraction
+from vfc_pin.fields.task_point_attractor import point_attraction
 from vfc_pin.fields.task_to_joint import map_task_velocity
 from vfc_pin.simulate.sensors import encoder_reading
 
@@ -202,6 +203,26 @@ def test_regular_inverse_is_numpys_inverse(m):
     assert not regular_inverse_into(np.full((m, m), np.nan), 1e-6, out)
 
 
+@pytest.mark.parametrize("body", both(spd_into), ids=["compiled", "python"])
+@pytest.mark.parametrize("m", [2, 3, 7])
+def test_the_spd_test_is_cholesky_and_its_inverse_numpys(body, m):
+    """spd_into accepts exactly the finite symmetric positive-definite matrices, and inverts them."""
+    rng = np.random.default_rng(m)
+    A, out = spd(rng, m), np.full((m, m), np.nan)
+    assert body(A, False, out) and np.isnan(out).all()  # no inverse asked: nothing written
+    assert body(A, True, out)
+    close(out, np.linalg.inv(A), 1e-10)
+    w, V = np.linalg.eigh(A)
+    indefinite = (V * np.where(np.arange(m) == 0, -w[0], w)) @ V.T
+    bad = [indefinite, np.where(np.eye(m) > 0, A, A + 1e-3 * np.triu(np.ones((m, m)), 1)), A * np.nan]
+    for B in bad:
+        assert not body(B, True, out)
+    if m == 2:  # 2 x 2: symmetric to 1e-10 of the diagonal, as _checks.spd
+        B = A.copy()
+        B[0, 1] += 1e-12
+        assert body(B, False, out)
+
+
 def test_the_clip_is_numpys_and_keeps_nan():
     rng = np.random.default_rng(0)
     tau, lim, out = 5 * rng.standard_normal(50), rng.uniform(0.5, 3, 50), np.empty(50)
@@ -229,6 +250,22 @@ def test_the_joint_attractor_is_its_oracle(body, n, diagonal):
     assert body(K, diagonal, qd, q, v, -1.0, th, be) == 1
     q[1], v[-1] = 0.0, np.inf
     assert body(K, diagonal, qd, q, v, -1.0, th, be) == 2
+
+
+@pytest.mark.parametrize("body", both(point_attraction), ids=["compiled", "python"])
+@pytest.mark.parametrize("m", [2, 3])
+@pytest.mark.parametrize("s", [0.0, 0.1, 1e3], ids=["free", "limited", "far_from_the_limit"])
+def test_the_task_attractor_is_its_oracle(body, m, s):
+    rng = np.random.default_rng(m)
+    for K in (np.diag(rng.uniform(0.5, 3, m)), spd(rng, m)):
+        for scale in (1e-12, 0.05, 1.0):
+            y_d, y = rng.normal(size=m), rng.normal(size=m)
+            y = y_d + scale * (y - y_d)
+            nu, D = np.empty(m), np.empty((m, m))
+            body(K, y_d, y, s, nu, D)
+            nu_o, D_o = oracles.point_attractor(K, y_d, y, s)
+            close(nu, nu_o)
+            close(D, D_o)
 
 
 @pytest.mark.parametrize("body", both(curve_field_3d), ids=["compiled", "python"])

@@ -113,6 +113,48 @@ def inverse(A: np.ndarray, out: np.ndarray) -> bool:
 
 
 @law
+def spd_into(A: np.ndarray, invert: bool, out: np.ndarray) -> bool:
+    """Whether the square A is symmetric positive definite (a per-sample M̄(q)'s test); A⁻¹ into ``out``.
+
+    Finite, and positive definite by Cholesky; symmetric exactly, or for
+    2 × 2 to 1e-10 of its diagonal (as :func:`vfc_pin._checks.spd`). With
+    ``invert``, A⁻¹ (Gauss–Jordan, :func:`inverse`) is written into ``out``.
+    False leaves ``out`` unwritten; the caller's full check then names what
+    is wrong.
+    """
+    m = A.shape[0]
+    for i in range(m):
+        for j in range(m):
+            if not np.isfinite(A[i, j]):
+                return False
+    if m == 2:
+        if not (abs(A[0, 1] - A[1, 0]) <= 1e-10 * (abs(A[0, 0]) + abs(A[1, 1]))):
+            return False
+        if not (A[0, 0] > 0.0 and A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] > 0.0):
+            return False
+    else:
+        L = np.zeros((m, m))
+        for j in range(m):
+            for i in range(j + 1, m):
+                if A[i, j] != A[j, i]:
+                    return False
+            d = A[j, j]
+            for k in range(j):
+                d -= L[j, k] * L[j, k]
+            if not (d > 0.0):
+                return False
+            L[j, j] = np.sqrt(d)
+            for i in range(j + 1, m):
+                t = A[i, j]
+                for k in range(j):
+                    t -= L[i, k] * L[j, k]
+                L[i, j] = t / L[j, j]
+    if invert:
+        return inverse(A, out)
+    return True
+
+
+@law
 def regular_inverse_into(A: np.ndarray, sigma_min: float, out: np.ndarray) -> bool:
     """A⁻¹ of a square A into ``out`` if 1/‖A⁻¹‖_F >= σ_min (≤ σ_min(A) ≤ √m × it); False otherwise.
 

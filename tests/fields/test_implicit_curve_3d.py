@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vfc_pin.exceptions import InputError, ShapeError
-from vfc_pin.fields import Circle3D, ImplicitCurve3D, circle_3d
+from vfc_pin.fields import Circle3D, ImplicitCurve3D, circle_3d, ellipse_3d
 from vfc_pin.fields import implicit_curve_3d as ic3
 
 RTOL = 1e-12
@@ -243,17 +243,30 @@ def test_helpers():
         assert (sign(0.0), sign(-0.0), sign(1e-300), sign(-2.0)) == (0.0, 0.0, 1.0, -1.0)
 
 
-def test_the_circle_geometry_is_sphere_and_plane():
-    """sphere_and_plane's G against the surfaces' definitions (f1 = |d|² − r², f2 = n̂·d)."""
+def test_the_quadric_geometry_is_its_surfaces():
+    """quadric_and_plane's G against f1 = dᵀWd − s, ∇f1 = 2Wd, ∇²f1 = 2W, f2 = n̂·d (d = y − c)."""
     rng = np.random.default_rng(4)
-    c, n, r = rng.normal(size=3), rng.normal(size=3), 0.3
+    c, n, s = rng.normal(size=3), rng.normal(size=3), 0.09
     n /= np.linalg.norm(n)
-    for body in (ic3.sphere_and_plane, ic3.sphere_and_plane.py_func):
-        y, G = rng.normal(size=3), np.full(ic3.GEOMETRY, np.nan)
-        body(y, c, n, r * r, G)
-        d = y - c
-        want = np.concatenate([[d @ d - r * r, n @ d], 2 * d, n, (2 * np.eye(3)).ravel(), np.zeros(9)])
-        np.testing.assert_allclose(G, want, rtol=1e-15, atol=1e-15)
+    A = rng.normal(size=(3, 3))
+    for W in (np.eye(3), A @ A.T):
+        for body in (ic3.quadric_and_plane, ic3.quadric_and_plane.py_func):
+            y, G = rng.normal(size=3), np.full(ic3.GEOMETRY, np.nan)
+            body(y, c, W, s, n, G)
+            d = y - c
+            want = np.concatenate([[d @ W @ d - s, n @ d], 2 * W @ d, n, (2 * W).ravel(), np.zeros(9)])
+            np.testing.assert_allclose(G, want, rtol=1e-14, atol=1e-15)
+
+
+def test_the_ellipse_keeps_its_field():
+    """ellipse_3d's compiled geometry gives the field its callables give (the generic path), to 1e-12."""
+    e = ellipse_3d(center=(0.4, 0.0, 0.5), semi_axes=(0.12, 0.08), normal=(0.3, -0.2, 1.0), angle=0.4)
+    generic = ImplicitCurve3D(e.f1, e.f2, *e._g, *e._h, reverse=e.reverse)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        y = np.array([0.4, 0.0, 0.5]) + 0.1 * rng.normal(size=3)
+        for got, want in zip(e.velocity_and_jacobian(y), generic.velocity_and_jacobian(y), strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-13)
 
 
 def test_a_subclass_with_its_own_surfaces_gets_them():

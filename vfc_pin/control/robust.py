@@ -10,12 +10,14 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, flag, floats, gain_matrix, positive_scalar, same_dims, spd
-from .._compiled import law, matvec
+from .._compiled import law, matvec, spd_into
 from .._linalg import spd_inverse
 from ..exceptions import InputError
 from ..fields.base import JointField, joint_velocity
 from .base import Controller, Kernel, overrides_law
 from .saturation import clip_into
+
+_F64 = np.dtype(np.float64)
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -215,23 +217,32 @@ class _ObserverVFC(Controller):
 
     # ----------------------------------------------------------------- pieces of the law
     def _load_mbar(self, q: FloatArray) -> None:
-        """Evaluate a callable M̄(q) for this sample, checked at every call (one Cholesky, a few µs).
+        """Evaluate a callable M̄(q) for this sample, checked at every call.
 
-        A scalar or an (n,) diagonal is accepted as for a constant M̄. A
+        A float64 (n, n) array is checked (and inverted, where the
+        anti-windup needs M̄⁻¹) by one compiled call
+        (:func:`~vfc_pin._compiled.spd_into`: finite, symmetric, Cholesky);
+        a scalar or an (n,) diagonal is accepted as for a constant M̄. A
         matrix that is not symmetric positive definite at some q is an
         InputError naming that q, never a silent run with an indefinite M̄.
         """
         assert self.Mbar_fn is not None
-        M = floats(self.Mbar_fn(q), "Mbar(q)", "a number, an (n,) vector or an (n, n) matrix")
-        if M.ndim < 2:
-            M = gain_matrix(M, self.nv, "Mbar(q)")
-        else:
-            M = spd(M, self.nv, "Mbar(q)", lambda: f" at q = {np.round(q, 6).tolist()}")
-        self.Mbar = M
+        M = self.Mbar_fn(q)
         K = self._K
+        invert = self.torque_limits is not None and self.anti_windup  # M̄⁻¹: the observer's correction
+        n = self.nv
+        if not (
+            type(M) is np.ndarray and M.dtype is _F64 and M.shape == (n, n) and spd_into(M, invert, K[K_MINV])
+        ):  # the cheap compiled test failed: the full one converts, or names what is wrong and where
+            M = floats(M, "Mbar(q)", "a number, an (n,) vector or an (n, n) matrix")
+            if M.ndim < 2:
+                M = gain_matrix(M, n, "Mbar(q)")
+            else:
+                M = spd(M, n, "Mbar(q)", lambda: f" at q = {np.round(q, 6).tolist()}")
+            if invert:
+                K[K_MINV] = spd_inverse(M)
+        self.Mbar = M
         K[K_MBAR] = M
-        if self.torque_limits is not None and self.anti_windup:
-            K[K_MINV] = spd_inverse(M)  # the observer's correction needs M̄⁻¹ only when saturating
 
     def _phi(self, q: FloatArray, v: FloatArray) -> FloatArray:
         """φ̄ = ḡ(q) + C̄(q, v) v from the model estimate (one RNEA, ``nonLinearEffects``)."""

@@ -3,7 +3,7 @@
 from .base import JointField, TaskField
 from .contour import Contour
 from .implicit_curve_2d import ImplicitCurve2D, ellipse
-from .implicit_curve_3d import Circle3D, ImplicitCurve3D, circle_3d, ellipse_3d
+from .implicit_curve_3d import Circle3D, Ellipse3D, ImplicitCurve3D, circle_3d, ellipse_3d
 from .joint_point_attractor import JointPointAttractor
 from .orientation import FixedOrientation, OrientationField, ToolAxis
 from .paper_circle import PaperCircle
@@ -30,6 +30,7 @@ __all__ = [
     "ToolAxis",
     "circle_3d",
     "ellipse",
+    "Ellipse3D",
     "ellipse_3d",
     "task_to_joint",
 ]

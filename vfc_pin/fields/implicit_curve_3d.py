@@ -273,27 +273,63 @@ def _frame(normal: Any, name: str) -> tuple[FloatArray, FloatArray, FloatArray]:
     return n, u, np.cross(n, u)
 
 
-_TWO_I: Mat3 = ((2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 2.0))
 _ZERO3: Mat3 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
 @law
-def sphere_and_plane(y: FloatArray, c: FloatArray, n: FloatArray, r2: float, G: FloatArray) -> None:
-    """G of :func:`curve_field_3d` for the sphere |y − c|² = r² [m²] and the plane n̂·(y − c) = 0 [m].
+def quadric_and_plane(
+    y: FloatArray, c: FloatArray, W: FloatArray, s: float, n: FloatArray, G: FloatArray
+) -> None:
+    """G of :func:`curve_field_3d` for the quadric dᵀWd = s and the plane n̂·d = 0 (d = y − c [m]).
 
-    f1 = |d|² − r², ∇f1 = 2d, ∇²f1 = 2I; f2 = n̂·d, ∇f2 = n̂, ∇²f2 = 0 (d = y − c).
+    f1 = dᵀWd − s [m²], ∇f1 = 2Wd, ∇²f1 = 2W (W symmetric); f2 = n̂·d [m],
+    ∇f2 = n̂, ∇²f2 = 0. W = I, s = r² is :class:`Circle3D`'s sphere, and an
+    elliptic cylinder :func:`ellipse_3d`'s.
     """
-    dx, dy, dz = y[0] - c[0], y[1] - c[1], y[2] - c[2]
-    G[0] = dx * dx + dy * dy + dz * dz - r2
-    G[1] = n[0] * dx + n[1] * dy + n[2] * dz
-    G[2], G[3], G[4] = 2.0 * dx, 2.0 * dy, 2.0 * dz
+    d0, d1, d2 = y[0] - c[0], y[1] - c[1], y[2] - c[2]
+    f = 0.0
+    for i in range(3):
+        wd = W[i, 0] * d0 + W[i, 1] * d1 + W[i, 2] * d2
+        G[2 + i] = 2.0 * wd
+        f += (d0 if i == 0 else (d1 if i == 1 else d2)) * wd
+    G[0] = f - s
+    G[1] = n[0] * d0 + n[1] * d1 + n[2] * d2
     G[5], G[6], G[7] = n[0], n[1], n[2]
-    for i in range(8, GEOMETRY):
-        G[i] = 0.0
-    G[8] = G[12] = G[16] = 2.0
+    for i in range(3):
+        for j in range(3):
+            G[8 + 3 * i + j] = 2.0 * W[i, j]
+            G[17 + 3 * i + j] = 0.0
 
 
-class Circle3D(ImplicitCurve3D):
+class _QuadricAndPlane(ImplicitCurve3D):
+    """A space curve quadric ∩ plane whose surfaces are :func:`quadric_and_plane` (compiled).
+
+    Subclasses set ``_quadric = (c, W, s, n̂)``; one that overrides
+    :meth:`surfaces` is evaluated on its own surfaces.
+    """
+
+    _quadric: tuple[FloatArray, FloatArray, float, FloatArray]
+
+    def surfaces(self, y: FloatArray) -> tuple[float, float, Vec3, Vec3, Mat3, Mat3]:
+        """(f1, f2, ∇f1, ∇f2, ∇²f1, ∇²f2) of the quadric and the plane (:func:`quadric_and_plane`)."""
+        g = self._quadric_geometry(y).tolist()
+        H1: Mat3 = ((g[8], g[9], g[10]), (g[11], g[12], g[13]), (g[14], g[15], g[16]))
+        return g[0], g[1], (g[2], g[3], g[4]), (g[5], g[6], g[7]), H1, _ZERO3
+
+    def _quadric_geometry(self, y: FloatArray) -> FloatArray:
+        G = np.empty(GEOMETRY)
+        c, W, s, n = self._quadric
+        quadric_and_plane(y, c, W, s, n, G)
+        return G
+
+    def _geometry(self, y: FloatArray) -> FloatArray:
+        """G of :func:`curve_field_3d`, unless a subclass has its own :meth:`surfaces`."""
+        if type(self).surfaces is not _QuadricAndPlane.surfaces:
+            return super()._geometry(y)
+        return self._quadric_geometry(y)
+
+
+class Circle3D(_QuadricAndPlane):
     """A circle in space as sphere ∩ plane, travelled counter-clockwise about ``normal``.
 
     The field of :class:`ImplicitCurve3D` for f1 = |y − c|² − r² [m²] (sphere) and
@@ -346,22 +382,7 @@ class Circle3D(ImplicitCurve3D):
             **kw,
         )
         self.center, self.radius, self.normal = c, r, n
-        self._r2 = r * r
-
-    def surfaces(self, y: FloatArray) -> tuple[float, float, Vec3, Vec3, Mat3, Mat3]:
-        """Sphere and plane: f1 = |d|² − r², ∇f1 = 2d, ∇²f1 = 2I, f2 = n̂·d, ∇f2 = n̂ (d = y − c)."""
-        G = np.empty(GEOMETRY)
-        sphere_and_plane(y, self.center, self.normal, self._r2, G)
-        g = G.tolist()
-        return g[0], g[1], (g[2], g[3], g[4]), (g[5], g[6], g[7]), _TWO_I, _ZERO3
-
-    def _geometry(self, y: FloatArray) -> FloatArray:
-        """G of :func:`curve_field_3d` by :func:`sphere_and_plane`, unless a subclass has its own surfaces."""
-        if type(self).surfaces is not Circle3D.surfaces:
-            return super()._geometry(y)
-        G = np.empty(GEOMETRY)
-        sphere_and_plane(y, self.center, self.normal, self._r2, G)
-        return G
+        self._quadric = (c, np.eye(3), r * r, n)
 
     def distance(self, y: Any) -> float:
         """Exact distance [m] to the circle: √(h² + (ρ − r)²), h = n̂·(y − c), ρ = ‖y − c − h n̂‖."""
@@ -388,46 +409,66 @@ def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: A
     return Circle3D(center, radius, normal, **kw)
 
 
+class Ellipse3D(_QuadricAndPlane):
+    """An ellipse in space: elliptic cylinder ∩ plane, counter-clockwise about ``normal``.
+
+    In the plane's frame (u rotated by ``angle`` about n̂, w = n̂ × u), d = y − c:
+    f1 = ab((u·d / a)² + (w·d / b)² − 1) [m²], f2 = n̂·d [m]: the quadric
+    dᵀWd = ab with W = ab(uuᵀ/a² + wwᵀ/b²), in closed form
+    (:func:`quadric_and_plane`). The factor ab gives the cylinder the units of
+    :func:`circle_3d`'s sphere (for a = b = r the same near the curve), so
+    (28)'s μ [m⁻²] and ε [m³] keep their meaning. Args as :func:`ellipse_3d`.
+    """
+
+    def __init__(
+        self, center: Any, semi_axes: Any, normal: Any = (0.0, 0.0, 1.0), angle: float = 0.0, **kw: Any
+    ) -> None:
+        """Check the ellipse and the constants of (28)."""
+        c = vector(center, 3, "center", "(3,) [m]")
+        ab = checked_semi_axes(semi_axes)
+        n, u0, w0 = _frame(normal, "normal")
+        angle = real(angle, "angle", "rad")
+        u = np.cos(angle) * u0 + np.sin(angle) * w0
+        w = np.cross(n, u)
+        s_ab = float(ab[0] * ab[1])
+        W = s_ab * (np.outer(u, u) / ab[0] ** 2 + np.outer(w, w) / ab[1] ** 2)
+        reverse = flag(kw.pop("reverse", False), "reverse")
+
+        def cylinder(y: FloatArray) -> float:
+            d = y - c
+            return float(d @ W @ d - s_ab)
+
+        def plane(y: FloatArray) -> float:
+            return float(n @ (y - c))
+
+        kw.setdefault("start", c + ab[0] * u)
+        kw.setdefault(
+            "name",
+            f"ellipse_3d(center={c.tolist()}, semi_axes={ab.tolist()}, normal={np.round(n, 6).tolist()}, "
+            f"angle={angle:g})",
+        )
+        super().__init__(
+            cylinder,
+            plane,
+            grad1=lambda y: 2.0 * W @ (y - c),
+            grad2=lambda y: n.copy(),
+            hess1=lambda y: 2.0 * W,
+            hess2=lambda y: np.zeros((3, 3)),
+            reverse=not reverse,
+            **kw,
+        )
+        self.center, self.semi_axes, self.normal = c, ab, n
+        self._quadric = (c, W, s_ab, n)
+
+
 def ellipse_3d(
     center: Any, semi_axes: Any, normal: Any = (0.0, 0.0, 1.0), angle: float = 0.0, **kw: Any
-) -> ImplicitCurve3D:
-    """An ellipse in space: elliptic cylinder ∩ plane, counter-clockwise about ``normal``.
+) -> Ellipse3D:
+    """An ellipse in space (an :class:`Ellipse3D`): elliptic cylinder ∩ plane, counter-clockwise.
 
     In the plane's frame (u rotated by ``angle`` about n̂, w = n̂ × u), d = y − c:
     f1 = ab((u·d / a)² + (w·d / b)² − 1) [m²], f2 = n̂·d [m]. The factor ab
     gives the cylinder the units of :func:`circle_3d`'s sphere (for a = b = r
     the same near the curve), so (28)'s μ [m⁻²] and ε [m³] keep their meaning.
     """
-    c = vector(center, 3, "center", "(3,) [m]")
-    ab = checked_semi_axes(semi_axes)
-    n, u0, w0 = _frame(normal, "normal")
-    angle = real(angle, "angle", "rad")
-    u = np.cos(angle) * u0 + np.sin(angle) * w0
-    w = np.cross(n, u)
-    s_ab = float(ab[0] * ab[1])
-    W = s_ab * (np.outer(u, u) / ab[0] ** 2 + np.outer(w, w) / ab[1] ** 2)
-    reverse = flag(kw.pop("reverse", False), "reverse")
-
-    def cylinder(y: FloatArray) -> float:
-        d = y - c
-        return float(d @ W @ d - s_ab)
-
-    def plane(y: FloatArray) -> float:
-        return float(n @ (y - c))
-
-    kw.setdefault("start", c + ab[0] * u)
-    kw.setdefault(
-        "name",
-        f"ellipse_3d(center={c.tolist()}, semi_axes={ab.tolist()}, normal={np.round(n, 6).tolist()}, "
-        f"angle={angle:g})",
-    )
-    return ImplicitCurve3D(
-        cylinder,
-        plane,
-        grad1=lambda y: 2.0 * W @ (y - c),
-        grad2=lambda y: n.copy(),
-        hess1=lambda y: 2.0 * W,
-        hess2=lambda y: np.zeros((3, 3)),
-        reverse=not reverse,
-        **kw,
-    )
+    return Ellipse3D(center, semi_axes, normal, angle, **kw)

@@ -7,7 +7,50 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, gain_matrix, positive_scalar, vector
+from .._compiled import law
 from .base import TaskField, finite_point
+
+
+@law
+def point_attraction(
+    K: FloatArray, y_d: FloatArray, y: FloatArray, s: float, nu: FloatArray, D: FloatArray
+) -> None:
+    """ν = φ(|u|) u and Dν of :class:`TaskPointAttractor`, u = K(y_d − y), into ``nu``, ``D``.
+
+    s = 0: φ = 1 (ν = u [m/s], Dν = −K [1/s]); s > 0 (``max_speed`` [m/s]):
+    φ(r) = s tanh(r/s)/r, and D(φu) = φ Du + u φ'(r) ûᵀDu with Du = −K,
+    φ' = (1 − tanh²)/r − s tanh/r², û = u/r (φ = 1 within r < 1e-9 s,
+    its limit). The field's one (compiled) body.
+    """
+    m = y.shape[0]
+    u = np.empty(m)
+    for i in range(m):
+        t = 0.0
+        for j in range(m):
+            t += K[i, j] * (y_d[j] - y[j])
+        u[i] = t
+    r = 0.0
+    for i in range(m):
+        r += u[i] * u[i]
+    r = np.sqrt(r)
+    if s == 0.0 or r < 1e-9 * s:
+        for i in range(m):
+            nu[i] = u[i]
+            for j in range(m):
+                D[i, j] = -K[i, j]
+        return
+    th = np.tanh(r / s)
+    phi = s * th / r
+    dphi = (1.0 - th * th) / r - s * th / (r * r)
+    for j in range(m):  # ûᵀDu = −ûᵀK, times φ'
+        g = 0.0
+        for i in range(m):
+            g -= u[i] * K[i, j]
+        g *= dphi / r
+        for i in range(m):
+            D[i, j] = -phi * K[i, j] + u[i] * g
+    for i in range(m):
+        nu[i] = phi * u[i]
 
 
 class TaskPointAttractor(TaskField):
@@ -30,23 +73,12 @@ class TaskPointAttractor(TaskField):
         self.max_speed = None if max_speed is None else positive_scalar(max_speed, "max_speed", "m/s")
 
     def velocity_and_jacobian(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(ν [m/s], Dν [1/s]) at y [m] (class docstring)."""
+        """(ν [m/s], Dν [1/s]) at y [m] (class docstring): :func:`point_attraction`."""
         finite_point(self, y)
-        u = self.K @ (self.y_d - y)
-        Du = -self.K
-        if self.max_speed is None:
-            return u, Du
-        s = self.max_speed
-        r = float(np.linalg.norm(u))
-        if r < 1e-9 * s:
-            return u, Du  # tanh(r/s)/(r/s) -> 1
-        x = r / s
-        th = np.tanh(x)
-        phi = s * th / r  # ν = phi(r) u
-        dphi_dr = (1.0 - th * th) / r - s * th / (r * r)
-        uhat = u / r
-        # D(phi u) = phi Du + u (dphi/dr)(uhat^T Du)
-        return phi * u, phi * Du + np.outer(u, dphi_dr * (uhat @ Du))
+        m = self.dim
+        nu, D = np.empty(m), np.empty((m, m))
+        point_attraction(self.K, self.y_d, y, 0.0 if self.max_speed is None else self.max_speed, nu, D)
+        return nu, D
 
     def distance(self, y: Any) -> float:
         """Distance |y − y_d| [m] to the target."""
