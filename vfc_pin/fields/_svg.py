@@ -215,29 +215,103 @@ def _prescan(data: bytes | str, what: str) -> None:
         raise InputError(f"path_or_text: {what} is not valid SVG/XML: {exc}", "path_or_text") from exc
 
 
-def read_svg(path_or_text: Any) -> list[Subpath]:
-    """Every subpath of every path and shape of the document, in document order.
+#: CSS pixels per unit of ``from_svg(units=...)`` (96 px per inch, as SVG and CSS define them)
+PX_PER_UNIT = {
+    "px": 1.0,
+    "in": 96.0,
+    "mm": 96.0 / 25.4,
+    "cm": 96.0 / 2.54,
+    "pt": 96.0 / 72.0,
+    "m": 96.0 / 0.0254,
+}
+#: the values of ``from_svg(units=...)``: the document's user units, or a unit of length
+UNITS = ("user", *PX_PER_UNIT)
 
-    The document is first checked by :func:`_prescan` (XML, no entities, nesting depth, finite and
-    bounded geometry, positive radii and sizes); whatever svgelements still cannot read (a
-    malformed attribute it trips on) is an InputError naming ``path_or_text``, never its own error.
+
+@dataclass
+class Drawing:
+    """What :func:`read_svg` found: the subpaths picked, in the document's user units, and their units.
+
+    Attributes:
+        subpaths: the subpaths, in document order.
+        user_to_px: (2, 3) affine map from the root's user units to CSS pixels: the root
+            ``<svg>``'s ``viewBox`` onto its ``width`` and ``height`` (identity without a ``viewBox``).
+        size: the drawing's size, the largest extent of all its subpaths [user units] (the
+            reference of the join tolerances).
+        picked: how to name the selection in messages ("the SVG", "<g id='logo'>").
+    """
+
+    subpaths: list[Subpath]
+    user_to_px: FloatArray
+    size: float
+    picked: str = "the SVG"
+
+    def to_units(self, units: str) -> FloatArray:
+        """(2, 3) affine map from user units to ``units`` (one of :data:`UNITS`)."""
+        if units == "user":
+            return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        return self.user_to_px / PX_PER_UNIT[units]
+
+
+def _matrix(se: Any, transform: str) -> FloatArray:
+    """An SVG transform (svgelements' text) as a (2, 3) affine map."""
+    m = se.Matrix(transform) if transform else se.Matrix()
+    return np.array([[m.a, m.c, m.e], [m.b, m.d, m.f]], dtype=float)
+
+
+def _ids(doc: Any, se: Any) -> list[str]:
+    """The ids of the document's shapes and groups (what ``id=`` may name), sorted."""
+    return sorted(str(k) for k, v in doc.objects.items() if k and isinstance(v, (se.Shape, se.Group)))
+
+
+def read_svg(path_or_text: Any, id: str | None = None) -> Drawing:
+    """The subpaths of the document's paths and shapes (or of the element ``id``), in user units.
+
+    svgelements renders the document onto CSS pixels (the root ``viewBox`` mapped onto its
+    ``width`` and ``height`` at 96 px per inch); the root's map is undone, so that the points are in
+    the document's own user units, the numbers a drawing program shows (millimetres on an Inkscape
+    mm page). Group and element transforms, nested ``<svg>`` viewports, ``<use>`` and CSS styles
+    are applied. The document is first checked by :func:`_prescan` (XML, no entities, nesting
+    depth, finite and bounded geometry, positive radii and sizes); whatever svgelements still
+    cannot read is an InputError naming ``path_or_text``, never its own error.
+
+    Args:
+        path_or_text: the file or the text.
+        id: the ``id`` of a path, a shape or a group (all the shapes in it); None: the whole document.
 
     Raises:
         OptionalDependencyError: svgelements is not installed.
-        InputError: the file is missing or not XML, or it holds no path or shape, or what
-            :func:`_prescan` refuses.
+        InputError: the file is missing or not XML, it holds no path or shape, no element has
+            that ``id`` (the ids are listed), or what :func:`_prescan` refuses.
     """
     try:
         import svgelements as se
     except ImportError as exc:
         raise OptionalDependencyError("svgelements", "contour", "Contour.from_svg") from exc
+    if id is not None and not isinstance(id, str):
+        raise InputError(f"id must be a str, the id of an SVG element, got {type(id).__name__}", "id")
     data, what = _source(path_or_text)
     _prescan(data, what)
     out: list[Subpath] = []
     try:
         stream = io.BytesIO(data) if isinstance(data, bytes) else io.StringIO(data)
         doc = se.SVG.parse(stream, reify=True)
-        for i, el in enumerate(doc.elements()):
+        to_px = _matrix(se, doc.viewbox_transform) if isinstance(doc, se.SVG) else np.eye(2, 3)
+        to_user = np.linalg.inv(np.vstack([to_px, [0.0, 0.0, 1.0]]))[:2]
+        picked = "the SVG"
+        elements = list(doc.elements()) if isinstance(doc, se.SVG) else []
+        if id is not None:
+            target = doc.objects.get(id) if isinstance(doc, se.SVG) else None
+            if not isinstance(target, (se.Shape, se.Group)):
+                ids = _ids(doc, se) if isinstance(doc, se.SVG) else []
+                listed = ", ".join(map(repr, ids[:20])) + (" ..." if len(ids) > 20 else "")
+                raise InputError(
+                    f"id: {what} has no path, shape or group with id={id!r}; its ids: {listed or 'none'}",
+                    "id",
+                )
+            picked = f"<{target.values.get('tag') or type(target).__name__.lower()} id={id!r}>"
+            elements = [target] if isinstance(target, se.Shape) else list(target.select())
+        for i, el in enumerate(elements):
             if not isinstance(el, se.Shape):
                 continue
             tag = el.values.get("tag") or type(el).__name__.lower()
@@ -245,7 +319,7 @@ def read_svg(path_or_text: Any) -> list[Subpath]:
             path = se.Path(el)
             path.reify()
             for sub in path.as_subpaths():
-                s = _subpath(se, list(sub), name, what)
+                s = _subpath(se, list(sub), name, what, to_user)
                 if s is not None:
                     out.append(s)
     except InputError:
@@ -260,17 +334,27 @@ def read_svg(path_or_text: Any) -> list[Subpath]:
         ValueError,
         AttributeError,
         RecursionError,
+        np.linalg.LinAlgError,
     ) as exc:
         raise InputError(
             f"path_or_text: svgelements could not read {what} ({type(exc).__name__}: {exc})", "path_or_text"
         ) from exc
     if not out:
-        raise InputError(f"path_or_text: {what} contains no path or shape with a length", "path_or_text")
-    return out
+        arg, inside = ("id", f" {picked}") if id is not None else ("path_or_text", "")
+        raise InputError(f"{arg}: {what}{inside} contains no path or shape with a length", arg)
+    points = np.concatenate([s.beziers.reshape(-1, 2) for s in out])
+    size = float(np.max(np.ptp(points, axis=0)))
+    return Drawing(out, to_px, size, picked)
 
 
-def _subpath(se: Any, segments: list[Any], element: str, what: str) -> Subpath | None:
-    """One subpath's pieces (None if it has no length); InputError if its coordinates are not finite."""
+def _subpath(se: Any, segments: list[Any], element: str, what: str, to_user: FloatArray) -> Subpath | None:
+    """One subpath's pieces in user units (``to_user`` maps svgelements' pixels to them).
+
+    None if it has no length; InputError if its coordinates are not finite. Each piece starts where
+    the one before ends: the commands of a subpath continue from the current point, so any gap
+    between pieces (an arc's Béziers, the rounding of transforms) is rounding and is closed here,
+    at any scale.
+    """
     pieces: list[list[tuple[float, float]]] = []
     is_line: list[bool] = []
     closed = False
@@ -314,6 +398,8 @@ def _subpath(se: Any, segments: list[Any], element: str, what: str) -> Subpath |
     if not pieces:
         return None
     B = np.array(pieces, dtype=float)
+    if np.all(np.isfinite(B)):
+        B = B @ to_user[:, :2].T + to_user[:, 2]
     if not np.all(np.isfinite(B)) or float(np.max(np.abs(B))) > 1e150:
         raise InputError(
             f"path_or_text: {element} in {what} has non-finite or overflowing coordinates after its "
@@ -331,15 +417,23 @@ def _subpath(se: Any, segments: list[Any], element: str, what: str) -> Subpath |
         if j is not None:
             B[j, :2] += B[k, 3] - B[j, 0]
     B, flags = B[keep], np.array(is_line)[keep]
+    gap = B[1:, 0] - B[:-1, 3]
+    B[1:, 0] -= gap  # snap each start onto the end before it, its control point along (the tangent kept)
+    B[1:, 1] -= gap
     size = float(np.max(B.max(axis=(0, 1)) - B.min(axis=(0, 1))))
     closed = closed or bool(np.linalg.norm(B[-1, 3] - B[0, 0]) <= 1e-9 * size)
     return Subpath(beziers=B, is_line=flags, closed=closed, element=element)
 
 
+#: a turn above this [rad] (179°) is a cusp: the path reverses on the spot, no fillet can round it
+CUSP_ANGLE = math.radians(179.0)
+
+
 def chain(
-    subs: list[Subpath],
+    drawing: Drawing,
     subpath: int | None,
     scale: float,
+    units: str,
     center: Any,
     closed: bool | None,
     corner_radius: float,
@@ -347,46 +441,67 @@ def chain(
 ) -> tuple[FloatArray, bool, str]:
     """The Bézier chain [m] of one subpath, whether it is a loop, and how to name it in messages.
 
-    Picks the subpath, scales it (y turned up), closes it if asked, centres it,
-    rounds its corners and smooths it, as the keywords of ``from_svg`` say.
-    The scaled coordinates must be finite and within ±MAX_COORDINATE metres
+    Picks the subpath, scales it (``scale`` metres per ``units``, y turned up), closes it if
+    asked, refuses a cusp, centres it, rounds its corners and smooths it, as the keywords of
+    ``from_svg`` say. The scaled coordinates must be finite and within ±MAX_COORDINATE metres
     (:data:`vfc_pin.fields._contour_inputs.MAX_COORDINATE`); the message names the element.
     """
+    subs = drawing.subpaths
     if subpath is None:
         if len(subs) > 1:
+            elements = list(dict.fromkeys(s.element for s in subs))
+            shown = ", ".join(elements[:6]) + (" ..." if len(elements) > 6 else "")
+            by_id = "" if drawing.picked != "the SVG" else ", or an element with id=..."
             raise InputError(
-                f"the SVG has {len(subs)} subpaths: choose one with subpath=0 ... {len(subs) - 1}",
+                f"{drawing.picked} has {len(subs)} subpaths ({shown}): choose one with "
+                f"subpath=0 ... {len(subs) - 1}{by_id}",
                 "subpath",
             )
         index = 0
     else:
-        index = integer(subpath, "subpath", 0, f" (the SVG has {len(subs)} subpaths)")
+        index = integer(subpath, "subpath", 0, f" ({drawing.picked} has {len(subs)} subpaths)")
         if index >= len(subs):
-            raise InputError(f"subpath must be in 0 ... {len(subs) - 1}, got {subpath!r}", "subpath")
+            raise InputError(
+                f"subpath must be in 0 ... {len(subs) - 1} ({drawing.picked} has {len(subs)} subpaths), "
+                f"got {subpath!r}",
+                "subpath",
+            )
     sub = subs[index]
     label = f"path_or_text ({sub.element}" + (f", subpath {index})" if len(subs) > 1 else ")")
-    B = sub.beziers * np.array([scale, -scale])
-    _inputs.bounded(B, f"{label} scaled by scale = {scale:g}", "path_or_text")
-    is_line = sub.is_line
+    U, is_line = sub.beziers, sub.is_line  # user units
     loop = sub.closed if closed is None else bool(closed)
     if loop and not sub.closed:  # close it with a straight side, as Z would
-        B = np.concatenate([B, _spline.lines(np.array([B[-1, 3], B[0, 0]]))])
+        U = np.concatenate([U, _spline.lines(np.array([U[-1, 3], U[0, 0]]))])
         is_line = np.r_[is_line, True]
+    A = np.array([[scale], [-scale]]) * drawing.to_units(units)  # user units -> m, y up
+    B = U @ A[:, :2].T + A[:, 2]
+    per = "user unit" if units == "user" else units
+    _inputs.bounded(B, f"{label} scaled by scale = {scale:g} m per {per}", "path_or_text")
+    ang = _spline.corner_angles(B, loop)
+    if np.any(ang > CUSP_ANGLE):
+        k = int(np.argmax(ang))
+        (x, y), (u, v) = B[k, 3], U[k, 3]
+        raise InputError(
+            f"{label}: the path reverses on the spot (a cusp: it turns by {np.degrees(ang[k]):.1f}°) "
+            f"at ({u:.6g}, {v:.6g}) in the drawing's user units, ({x:.4g}, {y:.4g}) m; a contour is "
+            "followed at speed and cannot reverse there, and no fillet rounds a 180° turn. In the drawing, "
+            "make the two sides meet at an angle (a V: turn the Bézier handles at that node apart), "
+            "which a corner radius then rounds",
+            "path_or_text",
+        )
     elif not loop and sub.closed:
         raise InputError("closed=False, but this subpath ends where it starts", "closed")
     if center is not None:
         Pts = _spline.bezier_point(B, np.broadcast_to(np.linspace(0, 1, 9), (len(B), 9))).reshape(-1, 2)
         B = B + (vector(center, 2, "center", "(2,) [m]") - 0.5 * (Pts.min(axis=0) + Pts.max(axis=0)))
     R = positive_scalar(corner_radius, "corner_radius", "m", allow_zero=True)
-    ang = _spline.corner_angles(B, loop)
     sharp = ang > _spline.CORNER_ANGLE
     if np.any(sharp) and R == 0.0:
         k = int(np.argmax(ang))
         x, y = B[k, 3]
         raise InputError(
-            f"the SVG path has {int(sharp.sum())} corner(s) (the sharpest turns by "
-            f"{np.degrees(ang[k]):.1f}° "
-            f"at ({x:.4g}, {y:.4g}) m): give corner_radius > 0 to round them",
+            f"{label} has {int(sharp.sum())} corner(s) (the sharpest turns by "
+            f"{np.degrees(ang[k]):.1f}° at ({x:.4g}, {y:.4g}) m): give corner_radius > 0 [m] to round them",
             "corner_radius",
         )
     if np.any(sharp):

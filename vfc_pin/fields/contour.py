@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, flag, positive_scalar, vector
+from .._checks import FloatArray, choice, flag, positive_scalar, vector
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _contour_inputs as _inputs
 from . import _spline
@@ -232,6 +232,8 @@ class Contour(TaskField):
         scale: float = 0.001,
         plane: Any = None,
         *,
+        units: str = "user",
+        id: str | None = None,
         subpath: int | None = None,
         center: Any = None,
         closed: bool | None = None,
@@ -242,19 +244,34 @@ class Contour(TaskField):
     ) -> Contour:
         """A contour from an SVG path or shape (a file path or the SVG text), read with svgelements.
 
-        SVG user units become metres times ``scale``, with the y axis turned up:
+        ``scale`` is metres per user unit of the document, the numbers in its
+        path data and in its ``viewBox``: on a page that a drawing program saved
+        in millimetres (``width="210mm" viewBox="0 0 210 297"``), a 50 mm shape
+        with ``scale=0.004`` is 0.2 m, and ``scale=0.001`` gives the drawn size.
+        With ``units="mm"`` (or ``"cm"``, ``"in"``, ``"pt"``, ``"px"``, ``"m"``)
+        ``scale`` is metres per that unit of the printed page instead, from the
+        root's ``width``/``height`` and ``viewBox`` at 96 px per inch
+        (``units="m", scale=1`` is the size as printed). The y axis is turned up:
         the SVG point (x, y) is (scale·x, −scale·y) in the contour's plane, then
         placed by ``plane`` as in :meth:`from_points`. Transforms of groups and
-        elements are applied; a document with a physical size (``width="100mm"``
-        and a ``viewBox``) is mapped by svgelements onto CSS pixels (96 per
-        inch), so ``scale`` is then metres per pixel (0.0254/96).
+        elements, relative commands, arcs and the basic shapes (``<rect rx>``,
+        ``<circle>``, ``<ellipse>``, ``<polygon>``, ...) are read as a renderer
+        reads them.
+
+        A cusp, where the path reverses on the spot (a 180° turn, as at the dip
+        of a heart drawn from two arcs), is refused with its point and what to
+        change in the drawing: a contour is followed at speed.
 
         Args:
             path_or_text: an ``.svg`` file, or the document's text.
-            scale: metres per SVG unit, > 0.
+            scale: metres per user unit (per ``units``), > 0.
             plane: None (a 2-D contour) or ``(origin, normal)`` /
                 ``(origin, axis_1, axis_2)``: the plane in 3-D.
-            subpath: which subpath (in document order) when there are several.
+            units: "user" (default: the document's user units), or a unit of the
+                printed page: "px" (CSS pixels, 1/96 in), "pt", "mm", "cm", "in", "m".
+            id: the ``id`` of the path, shape or group to read (a group: the
+                shapes in it); None: the whole document.
+            subpath: which subpath (in document order, within ``id``) when there are several.
             center: translate the drawing so that the centre of its bounding
                 box is here, (2,) [m] in the plane's coordinates (None: keep
                 the SVG's own origin at the plane's origin).
@@ -267,19 +284,21 @@ class Contour(TaskField):
 
         Raises:
             OptionalDependencyError: svgelements is missing (``pip install 'vfc_pin[contour]'``).
-            InputError: no such file, not SVG, no path in it, several subpaths
-                and no ``subpath``, corners without ``corner_radius``, bad scale;
+            InputError: no such file, not SVG, no path in it, no element with that
+                ``id`` (the ids are listed), several subpaths and no ``subpath``,
+                a cusp, corners without ``corner_radius``, bad scale or units;
                 ``<!ENTITY>`` declarations, elements nested deeper than
                 ``vfc_pin.fields._svg.MAX_DEPTH``, radii or sizes <= 0, non-finite or
                 overflowing numbers or malformed transforms (the element and attribute
                 named), scaled coordinates beyond ±1e6 m, what svgelements cannot read.
         """
-        from ._svg import chain, read_svg
+        from ._svg import UNITS, chain, read_svg
 
         scale = positive_scalar(scale, "scale", "m per SVG unit")
+        units = choice(units, UNITS, "units")
         closed = None if closed is None else flag(closed, "closed")
-        subs = read_svg(path_or_text)
-        B, loop, label = chain(subs, subpath, scale, center, closed, corner_radius, smoothing)
+        drawing = read_svg(path_or_text, id)
+        B, loop, label = chain(drawing, subpath, scale, units, center, closed, corner_radius, smoothing)
         with _inputs.source("path_or_text", label):
             return cls(_inputs.place(B, plane), loop, speed=speed, **kw)
 
