@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import tempfile
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -22,9 +23,24 @@ from .._description import (
     read_mjcf,
     urdf_description,
 )
-from ..exceptions import InputError, JointNotFoundError, MJCFError, RobotNotFoundError, URDFError
+from ..exceptions import (
+    InputError,
+    JointNotFoundError,
+    MJCFError,
+    RobotNotFoundError,
+    URDFError,
+    VfcWarning,
+)
 from ._inputs import _parse_task_axes
-from ._urdf import _mimic_joints, _read_text, _read_urdf, _validate_urdf
+from ._urdf import (
+    _mimic_joints,
+    _read_text,
+    _read_urdf,
+    _validate_urdf,
+    mesh_search_dirs,
+    missing_meshes_message,
+    visual_urdf,
+)
 
 if TYPE_CHECKING:
     from . import Robot
@@ -58,7 +74,14 @@ class RobotLoaders:
                 one str is one joint.
             package_dirs: folders to resolve ``package://`` mesh paths for the
                 viewer, a sequence of str (or ``os.PathLike``); one str is one
-                folder. Default: the URDF's folder and its parents.
+                folder. Each is a folder that holds the package or the package
+                itself. They are searched first, then the URDF's folder and its
+                parents (the ROS package layout), then ``ROS_PACKAGE_PATH``, then
+                ``AMENT_PREFIX_PATH``'s ``share`` folders. Relative mesh paths
+                are relative to the URDF's folder. A mesh found nowhere is left
+                out of the visual model with one :class:`~vfc_pin.exceptions.VfcWarning`
+                naming it and the ``package_dirs=`` that would find it; the
+                kinematics and dynamics load all the same.
             locked_configuration: full-model q used for the locked joints.
 
         Raises:
@@ -80,15 +103,21 @@ class RobotLoaders:
             model = pin.buildModelFromXML(xml)
         except Exception as exc:  # Boost/C++ errors become ours
             raise URDFError(f"path_or_xml: Pinocchio could not build {where}: {exc}", "path_or_xml") from exc
-        if package_dirs is None:
-            package_dirs = [str(p) for p in (path.parents if path is not None else [])][:4]
-        visual = None
+        dirs = mesh_search_dirs(path, package_dirs or ())
+        visual_xml, missing = visual_urdf(xml, path, dirs)
+        if missing:
+            warnings.warn(missing_meshes_message(missing, where, path), VfcWarning, stacklevel=2)
         try:
-            visual = pin.buildGeomFromUrdfString(
-                model, xml, pin.GeometryType.VISUAL, package_dirs=list(package_dirs)
+            visual = pin.buildGeomFromUrdfString(model, visual_xml, pin.GeometryType.VISUAL, package_dirs=[])
+        except Exception as exc:  # a mesh file the loader cannot read only costs the viewer
+            warnings.warn(
+                f"path_or_xml: the visual meshes of {where} could not be loaded ({exc}); the robot loads "
+                "without them (a stick figure in the viewer)",
+                VfcWarning,
+                stacklevel=2,
             )
-        except Exception:  # meshes that cannot be resolved only cost the viewer
             visual = None
+        package_dirs = list(dirs)
         return cls._finish(
             model,
             visual,

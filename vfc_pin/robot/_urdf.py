@@ -5,10 +5,11 @@ from __future__ import annotations
 import io
 import math
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from xml.etree import ElementTree
 
-from .._description import parse_xml, read_source, read_text
+from .._description import parse_xml, read_source, read_text, resolve_mesh
 from ..exceptions import URDFError, URDFNotFoundError
 
 
@@ -169,3 +170,65 @@ def _validate_urdf(xml: str, where: str) -> dict[str, str]:
         raise URDFError(f"path_or_xml: the URDF in {where} has no links", "path_or_xml")
     _check_link_masses(root, where)
     return _mimic_joints(root)
+
+
+def mesh_search_dirs(path: Path | None, package_dirs: Sequence[str]) -> tuple[str, ...]:
+    """The folders ``package://`` mesh paths are looked up in, in order, without repeats.
+
+    First the explicit ``package_dirs``; then the URDF's folder and each of its parents (the ROS
+    package layout: ``<pkg>/urdf/arm.urdf`` with ``<pkg>/meshes/...``, the package folder itself or
+    a folder that holds it); then the entries of ``ROS_PACKAGE_PATH``; then ``<prefix>/share`` for
+    each entry of ``AMENT_PREFIX_PATH`` (ROS 2). :func:`vfc_pin._description.resolve_mesh` tries
+    each folder as one that holds the package and as the package itself.
+    """
+    out = [str(d) for d in package_dirs]
+    if path is not None:
+        out += [str(p) for p in path.resolve().parents]
+    out += [d for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+    out += [str(Path(d) / "share") for d in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if d]
+    return tuple(dict.fromkeys(out))
+
+
+def visual_urdf(xml: str, path: Path | None, dirs: tuple[str, ...]) -> tuple[str, list[str]]:
+    """The URDF for Pinocchio's visual model: mesh paths made absolute, visuals whose mesh is missing removed.
+
+    Returns:
+        The XML text, and the mesh file names (as written in the URDF) that were not found.
+    """
+    root = ElementTree.fromstring(xml.encode())
+    base = path.parent if path is not None else None
+    missing: list[str] = []
+    for link in root.iter("link"):
+        for visual in link.findall("visual"):
+            mesh = visual.find("geometry/mesh")
+            name = mesh.get("filename") if mesh is not None else None
+            if mesh is None or not name:
+                continue
+            found = resolve_mesh(name, base, dirs)
+            if found is None:
+                link.remove(visual)
+                if name not in missing:
+                    missing.append(name)
+            else:
+                mesh.set("filename", str(found))
+    return ElementTree.tostring(root, encoding="unicode"), missing
+
+
+def missing_meshes_message(missing: list[str], where: str, path: Path | None) -> str:
+    """What the warning about meshes that were not found says: the first URI and the fix."""
+    first = missing[0]
+    more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+    if first.startswith("package://"):
+        pkg = first[len("package://") :].split("/", 1)[0]
+        looked = (
+            f"package {pkg!r} looked up in package_dirs, the URDF's folder and its parents, "
+            "ROS_PACKAGE_PATH and AMENT_PREFIX_PATH/share"
+        )
+        fix = f"package_dirs=['/path/to/the/folder/holding/{pkg}']"
+    else:
+        looked = f"relative to {str(path.parent) if path is not None else 'the current folder'}"
+        fix = "the mesh's absolute path, or put the mesh there (package_dirs= is for package:// URIs)"
+    return (
+        f"path_or_xml: the mesh {first!r}{more} of {where} not found ({looked}); the robot loads "
+        f"without those visuals (the viewer shows the rest, or a stick figure). To show them, give {fix}"
+    )
