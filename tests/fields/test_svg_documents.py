@@ -247,3 +247,16 @@ def test_the_heart_without_its_cusp_reads_at_every_scale():
     for scale in (1e-7, 1e-3, 1e3):
         c = Contour.from_svg(HEART_V, scale=scale, corner_radius=3 * scale)
         assert c.closed and c.length / scale == pytest.approx(ref.length, rel=1e-9)
+
+
+def test_a_small_subpath_that_ends_at_its_start_to_the_drawings_rounding_is_closed():
+    # a 1-unit loop that misses its start by 1e-7 units, on a 1000-unit drawing: 1e-10 of the drawing
+    loop = "M 0,0 C 0.5,-0.5 1,0 1,0.5 C 1,1 0.5,1.2 0,1 C -0.5,0.8 -0.5,0.5 1e-7,0"
+    doc = (
+        f'<svg xmlns="http://www.w3.org/2000/svg"><path id="dot" d="{loop}"/>'
+        '<rect width="1000" height="10"/></svg>'
+    )
+    c = Contour.from_svg(doc, scale=0.01, subpath=0, corner_radius=1e-4)
+    assert c.closed
+    alone = f'<svg xmlns="http://www.w3.org/2000/svg"><path d="{loop}"/></svg>'
+    assert not Contour.from_svg(alone, scale=0.01, closed=None).closed  # 1e-7 of itself: left open

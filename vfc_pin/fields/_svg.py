@@ -224,6 +224,8 @@ PX_PER_UNIT = {
     "pt": 96.0 / 72.0,
     "m": 96.0 / 0.0254,
 }
+#: a subpath that ends this close to its start, relative to the size of the drawing read, is closed
+JOIN = 1e-9
 #: the values of ``from_svg(units=...)``: the document's user units, or a unit of length
 UNITS = ("user", *PX_PER_UNIT)
 
@@ -236,8 +238,8 @@ class Drawing:
         subpaths: the subpaths, in document order.
         user_to_px: (2, 3) affine map from the root's user units to CSS pixels: the root
             ``<svg>``'s ``viewBox`` onto its ``width`` and ``height`` (identity without a ``viewBox``).
-        size: the drawing's size, the largest extent of all its subpaths [user units] (the
-            reference of the join tolerances).
+        size: the drawing's size, the largest extent of all the subpaths read (the document's,
+            or the element ``id``'s) [user units]: the join tolerance :data:`JOIN` is relative to it.
         picked: how to name the selection in messages ("the SVG", "<g id='logo'>").
     """
 
@@ -344,6 +346,11 @@ def read_svg(path_or_text: Any, id: str | None = None) -> Drawing:
         raise InputError(f"{arg}: {what}{inside} contains no path or shape with a length", arg)
     points = np.concatenate([s.beziers.reshape(-1, 2) for s in out])
     size = float(np.max(np.ptp(points, axis=0)))
+    for s in out:  # a subpath back at its start, to within the drawing's rounding, is closed exactly
+        gap = s.beziers[0, 0] - s.beziers[-1, 3]
+        if float(np.linalg.norm(gap)) <= JOIN * size:
+            s.beziers[-1, 2:] += gap
+            s.closed = True
     return Drawing(out, to_px, size, picked)
 
 
