@@ -195,7 +195,7 @@ def visual_urdf(xml: str, path: Path | None, dirs: tuple[str, ...]) -> tuple[str
     Returns:
         The XML text, and the mesh file names (as written in the URDF) that were not found.
     """
-    root = ElementTree.fromstring(xml.encode())
+    root = parse_xml(xml, str(path) if path is not None else "the XML string", URDFError)
     base = path.parent if path is not None else None
     missing: list[str] = []
     for link in root.iter("link"):
