@@ -345,3 +345,21 @@ def test_circle3d_distance_is_exact_against_a_dense_sampling_of_the_circle() -> 
     np.testing.assert_allclose(got, [f.distance(y) for y in Y], rtol=1e-15)
     with pytest.raises(InputError, match=r"Y must be \(n, 3\)"):
         f.distances(np.zeros((4, 2)))
+
+
+def test_distances_are_the_gauss_newton_step():
+    """distances = ‖Gᵀ(GGᵀ)⁺f‖ (the first-order distance) for the ellipse's closed form and the generic class."""
+    e = ellipse_3d(center=(0.4, 0.0, 0.5), semi_axes=(0.12, 0.08), normal=(0.3, -0.2, 1.0), angle=0.3)
+    generic = ImplicitCurve3D(e.f1, e.f2, *e._g, *e._h)
+    rng = np.random.default_rng(6)
+    Y = np.array([0.4, 0.0, 0.5]) + 0.2 * rng.normal(size=(50, 3))
+    Y[0] = [0.4, 0.0, 0.5]  # the axis: ∇f1 = 0, GGᵀ singular (least squares)
+
+    def step(y):
+        f, G = generic._constraint(y)
+        return float(np.linalg.norm(G.T @ np.linalg.lstsq(G @ G.T, f, rcond=None)[0]))
+
+    want = np.array([step(y) for y in Y])
+    for field in (e, generic):
+        np.testing.assert_allclose(field.distances(Y), want, rtol=1e-12)
+        assert field.distance(Y[3]) == field.distances(Y[3:4])[0]

@@ -238,10 +238,38 @@ class ImplicitCurve3D(TaskField):
         return t / max(float(np.linalg.norm(t)), 1e-300)
 
     def distance(self, y: Any) -> float:
-        """First-order distance [m]: the norm of the Gauss-Newton step onto the curve."""
+        """First-order distance [m]: the norm of the Gauss-Newton step onto the curve (:meth:`distances`)."""
         y = vector(y, 3, "y", "(3,) task position")
-        f, G = self._constraint(y)
-        return float(np.linalg.norm(G.T @ np.linalg.lstsq(G @ G.T, f, rcond=None)[0]))
+        return float(self.distances(y[None, :])[0])
+
+    def distances(self, Y: Any) -> FloatArray:
+        """:meth:`distance` of each row of Y, (n, 3) -> (n,) [m]: ‖Gᵀ(GGᵀ)⁻¹f‖ = √(fᵀ(GGᵀ)⁻¹f).
+
+        f = (f1, f2) and G = [∇f1; ∇f2] at each row (:meth:`_constraints`);
+        the 2 × 2 solve in closed form, and by least squares where GGᵀ is
+        singular (∇f1 ∥ ∇f2).
+        """
+        Y = rows(Y, 3, "Y", "task positions")
+        F, G = self._constraints(Y)
+        A = np.einsum("nij,nkj->nik", G, G)
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        regular = det > 1e-12 * np.maximum(A[:, 0, 0] * A[:, 1, 1], 1e-300)
+        out = np.empty(Y.shape[0])
+        f1, f2 = F[regular, 0], F[regular, 1]
+        a, b, d = A[regular, 0, 0], A[regular, 0, 1], A[regular, 1, 1]
+        out[regular] = np.sqrt(
+            np.maximum(f1 * (d * f1 - b * f2) + f2 * (a * f2 - b * f1), 0.0) / det[regular]
+        )
+        for i in np.flatnonzero(~regular):
+            out[i] = float(np.linalg.norm(G[i].T @ np.linalg.lstsq(A[i], F[i], rcond=None)[0]))
+        return out
+
+    def _constraints(self, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """f (n, 2) and G (n, 2, 3) at the rows of Y, from the surfaces' functions."""
+        F, G = np.empty((Y.shape[0], 2)), np.empty((Y.shape[0], 2, 3))
+        for i in range(Y.shape[0]):
+            F[i], G[i] = self._constraint(Y[i])
+        return F, G
 
     def curve_points(
         self, n: int = 200, start: Any = None, ds: float = 1e-3, max_length: float = 100.0
@@ -321,6 +349,15 @@ class _QuadricAndPlane(ImplicitCurve3D):
         c, W, s, n = self._quadric
         quadric_and_plane(y, c, W, s, n, G)
         return G
+
+    def _constraints(self, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """f (n, 2) and G (n, 2, 3) of the quadric and the plane at the rows of Y, vectorised."""
+        c, W, s, n = self._quadric
+        D = Y - c
+        WD = D @ W  # W symmetric: the rows are (W d)ᵀ
+        F = np.column_stack([np.einsum("ij,ij->i", D, WD) - s, D @ n])
+        G = np.stack([2.0 * WD, np.broadcast_to(n, D.shape)], axis=1)
+        return F, G
 
     def _geometry(self, y: FloatArray) -> FloatArray:
         """G of :func:`curve_field_3d`, unless a subclass has its own :meth:`surfaces`."""
