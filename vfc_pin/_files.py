@@ -1,7 +1,9 @@
 """Writing output files: atomically, with errors that name the file and the argument.
 
 A file is written to a temporary file beside it and moved onto its name, so a
-reader never sees half a file and a failed write leaves the previous one.
+reader never sees half a file and a failed write leaves the previous one. The
+file gets the mode a plain ``open(path, "w")`` would give it (0666 less the
+umask), not the 0600 of the temporary file.
 """
 
 from __future__ import annotations
@@ -54,12 +56,28 @@ def special_kind(path: Path) -> str | None:
     return "not a regular file"
 
 
+def umask() -> int:
+    """The process's file-mode creation mask (read from /proc where it can be, without changing it)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)  # elsewhere: set and restore (the only portable way to read it)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: Path, write: Callable[[Path], Any], argument: str) -> Path:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then move it onto ``path``.
 
     A ``path`` that exists and is not a regular file (a device such as
     ``/dev/null``, a FIFO, a socket, a folder; a symbolic link is followed) is
     refused: moving a file onto it would replace the device or pipe itself.
+    The file's mode follows the umask, as for any file the user writes
+    (``mkstemp`` would leave it 0600).
 
     Raises:
         OutputError: ``path`` is a special file; the folder is not writable,
@@ -80,6 +98,7 @@ def atomic_write(path: Path, write: Callable[[Path], Any], argument: str) -> Pat
     tmp = Path(name)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~umask())
         os.replace(tmp, path)
     except OSError as exc:
         raise OutputError(f"{argument}: cannot write {str(path)!r}: {exc.strerror or exc}", argument) from exc

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import __version__
 from ._files import folder_argument
-from .exceptions import InputError, OutputError, VfcError
+from .exceptions import InputError, OutputError, VfcError, VfcWarning
 
 PROG = "vfc-pin"
 
@@ -79,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _Parser(prog=PROG, description="Velocity field control on Pinocchio.")
     p.add_argument("--debug", action="store_true", help="on an error, show the traceback (anywhere)")
+    p.add_argument(
+        "--quiet", action="store_true", help="print no warnings (anywhere; a study's JSON still lists them)"
+    )
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     # not required=True: argparse would then report a missing command before an unknown option
     # (``vfc-pin --bogus``: "arguments are required: command"); main() asks for the command itself
@@ -155,11 +158,15 @@ def _show_warning(
     file: Any = None,
     line: str | None = None,
 ) -> None:
-    """The project's warnings as one line, ``vfc-pin: warning: ...``; others as Python prints them."""
+    """The project's warnings as one line, ``vfc-pin: warning: ...``; others as Python prints them.
+
+    A sweep's or study's runs' warnings come here once per kind, with their
+    count (``vfc_pin.sweep``'s ``warn``); ``--quiet`` shows none.
+    """
     from .paper.studies import StudyWarning
     from .tuning import GainWarning
 
-    if issubclass(category, (StudyWarning, GainWarning)):
+    if issubclass(category, (StudyWarning, GainWarning, VfcWarning)):
         print(f"vfc-pin: warning: {message}", file=sys.stderr)
     else:
         sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
@@ -168,9 +175,11 @@ def _show_warning(
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script: the command's status, 2 for usage errors, 1 for failures."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in argv
+    debug, quiet = "--debug" in argv, "--quiet" in argv
     parser = build_parser()
-    args = parser.parse_args([a for a in argv if a != "--debug"])  # unknown options: one line, exit 2
+    args = parser.parse_args(
+        [a for a in argv if a not in ("--debug", "--quiet")]
+    )  # unknown options: one line, exit 2
     if args.command is None:
         commands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
         names = ", ".join(str(c) for a in commands for c in (a.choices or ()))
@@ -178,6 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
+            if quiet:
+                warnings.simplefilter("ignore")
             if getattr(args, "out", None) is not None:
                 return _staged(args)
             return int(args.func(args))

@@ -62,7 +62,12 @@ class SimulationResult:
         robot_name: name of the plant.
         robot_hash: the plant's kinematic identity (:func:`vfc_pin._identity.kinematic_hash`;
             "" if unknown): the viewer refuses to draw the result on a robot with another.
-        info: free-form description (controller, field, plant options).
+        info: free-form description (controller, field, plant options), each
+            entry one short line: ``info["controller"]`` names the controller,
+            its scalar gains and its field (:func:`one_line`).
+        parameters: the full description behind ``info``:
+            ``parameters["controller"]`` is the controller's whole ``repr``
+            (M̄ and every gain). Saved in the ``.npz`` metadata, like ``info``.
         diverged: True if the run stopped because it blew up.
         diverged_time: when it did [s] (NaN if not).
         diverged_reason: why ("" if not).
@@ -92,6 +97,7 @@ class SimulationResult:
     diverged_reason: str = ""
     orientation_error: FloatArray | None = None
     robot_hash: str = ""
+    parameters: dict[str, Any] = field(default_factory=dict)
 
     _ARRAYS = (
         "t",
@@ -292,6 +298,7 @@ class SimulationResult:
         "diverged_time": (int, float, type(None)),
         "diverged_reason": str,
         "robot_hash": str,
+        "parameters": dict,
     }
 
     def save(self, path: str | Path) -> Path:
@@ -388,7 +395,67 @@ _META_MEANING = {
     "diverged_time": "a number [s] or null",
     "diverged_reason": "text",
     "robot_hash": "text",
+    "parameters": "a JSON object",
 }
+
+#: the longest value :func:`one_line` keeps in full, and the longest line it returns
+_SHORT_VALUE, _SHORT_LINE = 24, 160
+
+
+def _split_args(text: str) -> list[str]:
+    """The top-level comma-separated pieces of ``text`` (brackets and quotes respected)."""
+    pieces, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            pieces.append(text[start:i].strip())
+            start = i + 1
+    pieces.append(text[start:].strip())
+    return [p for p in pieces if p]
+
+
+def _short_value(value: str, nested: bool) -> str:
+    if len(value) <= _SHORT_VALUE:
+        return value
+    if value.startswith(("[", "(", "{")):
+        return value[0] + "…" + value[-1]
+    name, paren, rest = value.partition("(")
+    if paren and name.isidentifier() and value.endswith(")"):
+        if not nested:
+            return f"{name}(…)"
+        args = _split_args(rest[:-1])
+        first = _short_value(args[0], False) if args else ""
+        return f"{name}({first}{', …' if len(args) > 1 else ''})"
+    return value[: _SHORT_VALUE - 1] + "…"
+
+
+def one_line(text: str) -> str:
+    """A ``repr`` such as ``RobustVFC(Mbar=[[...]], ..., field=...)`` shortened to one line.
+
+    Short arguments are kept; long lists become ``[…]`` and long nested calls
+    ``Name(Inner(…), …)``, so a 7-joint controller's M̄ does not fill the
+    line. At most 160 characters.
+    """
+    flat = " ".join(text.split())
+    name, paren, rest = flat.partition("(")
+    if not (paren and flat.endswith(")")) or len(flat) <= _SHORT_LINE:
+        return flat if len(flat) <= _SHORT_LINE else flat[: _SHORT_LINE - 1] + "…"
+    args = []
+    for arg in _split_args(rest[:-1]):
+        key, eq, value = arg.partition("=")
+        if eq and key.isidentifier():
+            args.append(f"{key}={_short_value(value, True)}")
+        else:
+            args.append(_short_value(arg, True))
+    short = f"{name}({', '.join(args)})"
+    return short if len(short) <= _SHORT_LINE else short[: _SHORT_LINE - 2] + "…)"
 
 
 def _meta_problem(key: str, value: Any, types: Any) -> str:

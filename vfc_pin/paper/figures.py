@@ -142,7 +142,7 @@ def velocity_error_figure(
     Lines: one per run in order, then the reference's (if any).
     """
     plt = _plt()
-    fig, ax = plt.subplots(figsize=FIGSIZE)
+    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
     items = _runs(runs)
     ref = _runs([reference])[0] if reference is not None else None
     for _, res in items + ([ref] if ref else []):
@@ -165,9 +165,9 @@ def velocity_error_figure(
     ax.set_xlabel("time [s]")
     ax.set_ylabel(rf"$\vartheta_{joint + 1}(q) - \dot q_{joint + 1}$ [rad/s]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
+    # below the axes, where no data is: inside, "best" covered the peaks where a joint sticks
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8, frameon=False)
     ax.set_title(title or f"Velocity field error, link {joint + 1}")
-    fig.tight_layout()
     return fig
 
 

@@ -24,7 +24,7 @@ from .._checks import FloatArray, flag, positive_scalar, same_dims
 from ..control.base import Controller
 from ..control.saturation import check_limits
 from ..exceptions import InputError, SimulationDiverged, VfcWarning
-from ..result import SimulationResult
+from ..result import SimulationResult, one_line
 from ..robot import COULOMB_WIDTH, Robot
 from . import budget, fastn
 from .loop import Trace, run_reference
@@ -442,8 +442,10 @@ def _record(
     """The trace as a :class:`~vfc_pin.SimulationResult`, with the options in its ``info``."""
     friction, fmodel = opts.friction, opts.fmodel
     result = assemble(opts.plant, opts.controller, opts.Ts, tr, opts.limits)
+    full = repr(opts.controller)
+    result.parameters["controller"] = full  # the whole repr (M̄, gains, field), saved with the result
     result.info.update(
-        controller=repr(opts.controller),
+        controller=one_line(full),
         friction=friction if isinstance(friction, str) else bool(friction),
         friction_model=fmodel,
         coulomb_width=opts.width if fmodel == "smooth" else None,

@@ -56,7 +56,7 @@ import numpy as np
 from .._checks import describe, positive_scalar
 from .._checks import seed as check_seed
 from ..exceptions import InputError, SweepInterrupted
-from . import _run
+from . import _run, _warn
 from ._backends import _backend, _check_picklable, _run_dask, _run_executor, _run_serial
 from ._grid import _key, grid_points, point_seed
 from ._pool import _run_pool
@@ -141,6 +141,7 @@ def sweep(
     save: str | os.PathLike[str] | None = None,
     timeout: float | str | None = "auto",
     resume: bool = False,
+    warn: bool = True,
 ) -> pd.DataFrame:
     """Run ``make_run(**point)`` for every point of ``grid`` and tabulate the results.
 
@@ -204,6 +205,13 @@ def sweep(
             interrupted). The sweep's ``seed``, ``transient`` and
             ``reach_tol`` must be the saved ones; ``make_run`` is assumed to
             be the same. Without a saved table every point runs.
+        warn: show the runs' warnings, each kind once (messages that differ
+            only in their numbers are one kind) with the number of runs that
+            raised it, in its own category, after the sweep. False: only
+            record them in ``table.attrs["warnings"]``. The runs' warnings
+            are caught where the run executes in a main thread (serially,
+            in local processes); on Dask's or an executor's threads they are
+            shown as Python shows them.
 
     Returns:
         A DataFrame with one row per point in grid order: the parameters,
@@ -218,8 +226,9 @@ def sweep(
         ``time_to_reach`` of a run that never reached the curve, the distance
         metrics of a field without one, ...). Metrics of a failed run are NaN.
         ``table.attrs`` holds ``executor``, ``seed``, ``timeout``, ``resumed``
-        (rows taken from the saved table) and ``tracebacks`` (point index ->
-        traceback of the runs that raised).
+        (rows taken from the saved table), ``tracebacks`` (point index ->
+        traceback of the runs that raised) and ``warnings`` (one dict per
+        kind: ``category``, ``message``, ``runs``, ``messages``).
 
     Raises:
         InputError: a bad grid, a point that ``make_run`` cannot accept,
@@ -260,6 +269,8 @@ def sweep(
         timeout = positive_scalar(timeout, "timeout", "s")
     if not isinstance(resume, (bool, np.bool_)):
         raise InputError(f"resume must be True or False, got {describe(resume)}", "resume")
+    if not isinstance(warn, (bool, np.bool_)):
+        raise InputError(f"warn must be True or False, got {describe(warn)}", "warn")
     if resume and save is None:
         raise InputError("resume=True needs save=: the path of the table to continue", "resume")
     pass_seed = seed is not None and _accepts_seed(make_run)
@@ -354,6 +365,9 @@ def sweep(
     table.attrs["timeout"] = timeout
     table.attrs["resumed"] = resumed
     table.attrs["tracebacks"] = {i: r["traceback"] for i, r in sorted(results.items()) if r["traceback"]}
+    table.attrs["warnings"] = _warn.tally(r for _, r in sorted(results.items()))
+    if warn:
+        _warn.show(table.attrs["warnings"], len(jobs))
     paths = [] if stem is None else save_table(table, stem, argument="save")
     if interrupted is not None:
         done = sum(1 for r in results.values() if r is not not_run)

@@ -23,6 +23,7 @@ import numpy as np
 from ..exceptions import SimulationDiverged
 from ..result import SimulationResult
 from ._grid import _plain
+from ._warn import caught
 
 # Metric names whose NaN leaves a row ok (documented as vfc_pin.sweep.NAN_MEANS_NONE, in __init__.py).
 NAN_MEANS_NONE = ("time_to_*", "*_time", "*distance*", "*on_curve*")
@@ -183,13 +184,15 @@ def _run_point(
     """Run one point and return its metrics, error and wall time (never raises an ``Exception``).
 
     ``ran`` says whether ``make_run`` returned (or diverged): a resumed sweep
-    keeps those rows and runs the others again.
+    keeps those rows and runs the others again. ``warnings`` lists the
+    warnings the run raised, ``[category path, message]`` (see ``_warn.py``).
     """
     t0 = time.perf_counter()
     error, tb, ran = "", "", False
     metrics: dict[str, Any] = {}
+    raised: list[list[str]] = []
     try:
-        with np.errstate(all="ignore"):  # a diverging run overflows; the table says so
+        with caught(raised), np.errstate(all="ignore"):  # a diverging run overflows; the table says so
             out = _call(make_run, kwargs, timeout)
             ran = True
             metrics = _metrics(out, transient, reach_tol)
@@ -213,6 +216,7 @@ def _run_point(
         "wall_time": wall,
         "timed_out": False,
         "ran": ran,
+        "warnings": raised,
     }
 
 

@@ -55,8 +55,18 @@ def paths_figure(comp: Comparison) -> Any:
             for r in comp.runs
             if r.condition == cond and r.metrics["max_radial_mm"] > 1e3 * (half - tr.radius)
         ]
-        if off:
-            ax.text(0.02, 0.02, "leave the frame: " + ", ".join(off), transform=ax.transAxes, fontsize=6)
+        if off:  # one name a line, boxed: inside the panel (on one line it ran past it)
+            ax.text(
+                0.03,
+                0.03,
+                "leave the frame:\n" + "\n".join(off),
+                transform=ax.transAxes,
+                fontsize=6,
+                va="bottom",
+                ha="left",
+                bbox={"boxstyle": "round,pad=0.3", "fc": "white", "ec": "0.7", "alpha": 0.85},
+                clip_on=True,
+            )
         ax.set_title(cond)
         ax.set_xlabel("$y_1$ [m]")
         ax.grid(True, alpha=0.3)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextvars
+import functools
 import json
 import math
 import warnings
@@ -14,7 +16,7 @@ import numpy as np
 
 from ..._checks import floats, positive_scalar
 from ...exceptions import InputError
-from ...sweep import save_table, sweep
+from ...sweep import _warn, save_table, sweep
 from ..setup import SAMPLE_TIME, TRANSIENT
 
 if TYPE_CHECKING:
@@ -118,9 +120,39 @@ _METRICS = (
 )
 
 
+#: the tallies of the runs' warnings of the study running now (see :func:`collects_warnings`)
+_TALLIES: contextvars.ContextVar[list[Any] | None] = contextvars.ContextVar("study_warnings", default=None)
+
+
+def collects_warnings(study: Callable[..., StudyResult]) -> Callable[..., StudyResult]:
+    """Decorate a study: its sweeps' warnings are shown once per kind, for the whole study.
+
+    Each :func:`sweep_table` call inside records its runs' warnings instead of
+    showing them; :func:`write_files` shows each kind once with the number of
+    runs that raised it and puts them in the JSON summary (``warnings``).
+    """
+
+    @functools.wraps(study)
+    def wrapper(*args: Any, **kwargs: Any) -> StudyResult:
+        token = _TALLIES.set([])
+        try:
+            return study(*args, **kwargs)
+        finally:
+            _TALLIES.reset(token)
+
+    return wrapper
+
+
 def sweep_table(*args: Any, **kwargs: Any) -> pd.DataFrame:
-    """:func:`vfc_pin.sweep`, with the metric columns the studies use present even if every run failed."""
-    table = sweep(*args, **kwargs)
+    """:func:`vfc_pin.sweep`, with the metric columns the studies use present even if every run failed.
+
+    Inside a study decorated with :func:`collects_warnings` the runs' warnings
+    are kept for :func:`write_files`; elsewhere the sweep shows them.
+    """
+    tallies = _TALLIES.get()
+    table = sweep(*args, warn=tallies is None, **kwargs)
+    if tallies is not None:
+        tallies.append(table.attrs["warnings"])
     for col in _METRICS:
         if col not in table:
             table[col] = np.nan
@@ -155,6 +187,12 @@ def write_files(
     draw: Callable[[Path], None],
     figure: bool,
 ) -> list[Path]:
+    """Show the study's warnings, then write its table, figure and JSON summary into ``out`` (if given)."""
+    tallies = _TALLIES.get()
+    if tallies is not None:
+        info["warnings"] = _warn.merge(tallies)
+        tallies.clear()
+        _warn.show(info["warnings"], len(table), stacklevel=3)
     if out is None:
         return []
     out = Path(out)

@@ -17,6 +17,7 @@ from ..setup import DURATION, Q0_DEG, XIS, paper_run
 from ..setup import circle as paper_circle
 from ._shared import (
     StudyResult,
+    collects_warnings,
     finite_or_none,
     new_figure,
     study_times,
@@ -32,6 +33,7 @@ def _cell_centres(lo: float, hi: float, n: int) -> list[float]:
     return [round(lo + (i + 0.5) * step, 9) for i in range(n)]
 
 
+@collects_warnings
 def initial_study(
     n: int = 12,
     *,

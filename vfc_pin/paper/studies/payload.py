@@ -14,6 +14,7 @@ from ..setup import DURATION, XIS, paper_run
 from ._shared import (
     STABLE_DISTANCE,
     StudyResult,
+    collects_warnings,
     is_stable,
     need_positive,
     new_figure,
@@ -34,6 +35,7 @@ def _elbow_hold_limit() -> float:
     return (float(arm.torque_limits[1]) - g2) / per_kg
 
 
+@collects_warnings
 def payload_study(
     masses: Sequence[float] | None = None,
     *,

@@ -18,6 +18,7 @@ from ..setup import DURATION, MBAR, SAMPLE_TIME, XIS, paper_run
 from ._shared import (
     STABLE_DISTANCE,
     StudyResult,
+    collects_warnings,
     finite_or_none,
     is_stable,
     need_positive,
@@ -45,6 +46,7 @@ def _bracket(table: pd.DataFrame) -> tuple[float, float]:
     return lo, hi
 
 
+@collects_warnings
 def xi_study(
     xi: Sequence[float] | None = None,
     *,
