@@ -40,7 +40,14 @@ extensions = [
 # symbolic link to it), read by jupytext. Every other .py under docs/ is not a page.
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".py": "myst-nb"}
 nb_custom_formats = {".py": ["jupytext.reads", {"fmt": "py:percent"}]}
-exclude_patterns = ["_build", "conf.py", "notebooks/.gitignore", "notebooks/*.ipynb", "notebooks/replay_*"]
+exclude_patterns = [
+    "_build",
+    "conf.py",
+    "_generate.py",  # the script that writes the generated blocks, not a page
+    "notebooks/.gitignore",
+    "notebooks/*.ipynb",
+    "notebooks/replay_*",
+]
 
 # Notebook execution: see docs/developer-notes.md ("The notebooks in the docs").
 nb_execution_mode = os.environ.get("VFC_DOCS_EXECUTE", "force")

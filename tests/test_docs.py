@@ -79,6 +79,9 @@ def test_every_page_is_built(built):
     pages = [
         "index",
         "getting-started",
+        "simulation",
+        "sweeps",
+        "paper",
         "examples",
         "paper-to-code",
         "design",

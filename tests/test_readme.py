@@ -1,38 +1,33 @@
-"""The README stays true: its Python examples run, and CI runs its test command."""
+"""The README stays a front page that is true: short, its example runs, CI runs its test command."""
 
 import re
-import tempfile
 from pathlib import Path
 
-import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
+#: the front page's budget: what it is, a figure, install, two commands, one example, links
+MAX_LINES = 200
 
 
-def _blocks(lang):
-    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+def _blocks(lang, text=README):
+    return re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
 
 
-def test_python_examples_run(capsys, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # the examples write files (replay, sweep table)
-    ns: dict = {"__name__": "__main__"}  # run the `if __name__ == "__main__":` blocks too
-    for code in _blocks("python"):
-        exec(compile(code, "README.md", "exec"), ns)
+def test_readme_is_a_front_page():
+    assert len(README.splitlines()) <= MAX_LINES
+    assert len(_blocks("python")) == 1  # one minimal example; the rest is on the docs pages
+
+
+def test_python_example_runs(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {"__name__": "__main__"}
+    (code,) = _blocks("python")
+    exec(compile(code, "README.md", "exec"), ns)
     out = capsys.readouterr().out
     assert "reached the circle at t =" in out
-    assert "with the payload" in out and ns["heavy"].robot_name != ns["r"].robot_name
-    assert ns["s"]["max_distance"] < 0.02 and ns["panda"].nv == 7
-    assert len(ns["table"]) == 6 and ns["table"]["ok"].all()
-    assert (tmp_path / "sweep_out" / "table.csv").is_file()
-    assert "of the normal; tip within" in out and ns["ts"]["max_orientation_error"] < np.deg2rad(1.0)
-    # the extension-point example: the user's subclass ran the reference loop, with its own law
-    assert ns["own"].info["engine"] == "reference" and "engine 'reference'" in out
-    assert not ns["own"].diverged
-    # "Your own arm": the suggested gains alone keep the UR5 on its circle, and the replay was written
-    assert "Why:" in out and "Lemma 1" in out and "lost: False" in out
-    assert ns["ur5_summary"]["lost"] is False and ns["ur5_summary"]["max_distance"] < 0.01
-    assert (Path(tempfile.gettempdir()) / "ur5.html").is_file()
+    assert ns["s"]["max_distance"] < 0.02 and not ns["s"]["lost"]
 
 
 def test_two_commands_and_ci_runs_the_test_command():
@@ -40,4 +35,24 @@ def test_two_commands_and_ci_runs_the_test_command():
     cmds = [b.strip() for b in re.findall(r"```bash\n(.*?)```", section, flags=re.S)]
     assert len(cmds) == 2
     assert "vfc-pin paper" in cmds[0]
+    assert cmds[1] == 'pip install -e ".[dev]" -c .ci/constraints.txt && python -m pytest -q'
     assert cmds[1] in (ROOT / ".ci" / "run").read_text()
+
+
+def test_links_and_figure_are_in_the_repository():
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", README)
+    local = [t for t in targets if not t.startswith(("http://", "https://"))]
+    assert any(t.startswith("docs/images/") for t in local)  # the figure
+    assert {"docs/getting-started.md", "docs/simulation.md", "docs/sweeps.md", "docs/paper.md"} <= set(local)
+    missing = [t for t in local if not (ROOT / t).exists()]
+    assert not missing, missing
+
+
+def test_notebooks_extra_and_its_command():
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    names = {re.split(r"[\s<>=!~;\[]", r, maxsplit=1)[0].lower() for r in extras["notebooks"]}
+    assert {"jupyterlab", "jupytext", "ipykernel", "nbconvert"} <= names
+    for page in (README, (ROOT / "docs" / "getting-started.md").read_text()):
+        assert 'pip install ".[notebooks]"' in page
+        assert "`jupyter lab notebooks/`" in page

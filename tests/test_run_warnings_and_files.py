@@ -103,13 +103,7 @@ def test_written_files_follow_the_umask(tmp_path, mask, mode):
         assert os.stat(p).st_mode & 0o777 == mode, p
 
 
-def test_info_controller_is_one_short_line_and_the_file_keeps_it_all(tmp_path):
-    panda = vfc.Robot.from_example_robot_data(
-        "panda",
-        ee_frame="panda_hand",
-        task_axes="xyz",
-        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-    )
+def test_info_controller_is_one_short_line_and_the_file_keeps_it_all(tmp_path, panda):
     q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
     circle = vfc.fields.circle_3d(panda.task_position(q) + [0.0, 0.1, 0.0], radius=0.1)
     field = vfc.fields.task_to_joint(
