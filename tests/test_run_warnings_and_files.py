@@ -109,14 +109,7 @@ def test_info_controller_is_one_short_line_and_the_file_keeps_it_all(tmp_path, p
     field = vfc.fields.task_to_joint(
         circle, panda, nullspace=vfc.fields.JointPointAttractor(q, 1.0, robot=panda)
     )
-    ctrl = vfc.control.RobustVFC(
-        field,
-        Mbar=panda.mass_matrix(q),
-        Kr=20.0,
-        xi=0.02,
-        sample_time=0.001,
-        torque_limits=panda.torque_limits,
-    )
+    ctrl = vfc.control.RobustVFC(field, panda.mass_matrix(q), 20.0, 0.02, 0.001)  # M̄, K_r, ξ, T_s
     res = vfc.simulate(panda, ctrl, q, duration=0.005)
     short, full = res.info["controller"], res.parameters["controller"]
     assert full == repr(ctrl) and len(full) > 1000  # the 7 x 7 M̄
