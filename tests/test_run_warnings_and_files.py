@@ -134,3 +134,13 @@ def test_one_line_keeps_short_reprs_and_shortens_long_ones():
     short = one_line(long)
     assert short == "C(M=[…], xi=0.1, name='a, b', f=F(G(…), …))"
     assert one_line("x" * 500).endswith("…") and len(one_line("x" * 500)) == 160
+
+
+def test_a_study_warns_at_its_callers_line():
+    from vfc_pin.paper.studies import xi_study
+
+    with warnings.catch_warnings(record=True) as got:
+        warnings.simplefilter("always")
+        xi_study([0.001, 0.025], duration=0.05, executor="serial", figure=False)
+    assert {w.category.__name__ for w in got} == {"GainWarning", "StudyWarning"}
+    assert {w.filename for w in got} == {__file__}

@@ -77,7 +77,7 @@ def warn_unreached(table: pd.DataFrame, duration: float) -> int:
             "without diverging: too short to tell whether they track it (they count as not stable); "
             "simulate longer (--duration)",
             StudyWarning,
-            stacklevel=3,
+            stacklevel=4,  # the study's caller (through the collects_warnings wrapper)
         )
     return n
 
@@ -189,10 +189,11 @@ def write_files(
 ) -> list[Path]:
     """Show the study's warnings, then write its table, figure and JSON summary into ``out`` (if given)."""
     tallies = _TALLIES.get()
+    wrapped = int(tallies is not None)  # a collects_warnings study: one more frame to its caller
     if tallies is not None:
         info["warnings"] = _warn.merge(tallies)
         tallies.clear()
-        _warn.show(info["warnings"], len(table), stacklevel=3)
+        _warn.show(info["warnings"], len(table), stacklevel=4)
     if out is None:
         return []
     out = Path(out)
@@ -205,7 +206,7 @@ def write_files(
         except FigureNotDrawn as exc:
             png.unlink(missing_ok=True)  # not a figure of an earlier run
             info["figure"] = f"not drawn: {exc}"
-            warnings.warn(f"{png.name} not drawn: {exc}", StudyWarning, stacklevel=3)
+            warnings.warn(f"{png.name} not drawn: {exc}", StudyWarning, stacklevel=3 + wrapped)
         else:
             info["figure"] = png.name
     js = out / f"{name}_study.json"
