@@ -12,7 +12,7 @@ Blocks (name: what it runs, where it goes):
 
 - ``readme-paper-table``, ``paper-table``: the four 20 s runs of ``vfc-pin paper`` (README.md,
   docs/paper.md);
-- ``errata``: the paper's errata in numbers, eight 20 s runs (docs/paper.md);
+- ``errata``: the paper's errata in numbers, three more 20 s runs (docs/paper.md);
 - ``compare-table``: the 25 runs of 30 s of ``vfc-pin compare``, every column the study returns
   (docs/paper.md).
 
@@ -174,27 +174,27 @@ def block_errata() -> str:
         radii.append(
             1e3 * np.linalg.norm(res.task_position[keep] - np.asarray(paper.CIRCLE["center"]), axis=1).mean()
         )
-    centres = {}
-    for c in ((0.318, 0.318), (0.318, -0.318)):
-        jf = vfc.fields.task_to_joint(vfc.fields.PaperCircle(**{**paper.CIRCLE, "center": c}), arm)
-        centres[c] = paper.simulate_paper(arm, paper.robust_controller(arm, 0.025, field=jf)).summary(10.0)
+    paper_run = exp.run("xi=0.025").result  # the printed centre, the paper's start of the integral
+    mirror = vfc.fields.task_to_joint(
+        vfc.fields.PaperCircle(**{**paper.CIRCLE, "center": (0.318, -0.318)}), arm
+    )
+    up = paper_run.summary(10.0)
+    down = paper.simulate_paper(arm, paper.robust_controller(arm, 0.025, field=mirror)).summary(10.0)
     sugg = tuning.suggest_mbar(arm)
-    paper_s = exp.run("xi=0.025").result.summary(10.0)
+    paper_s = up
     scalar_s = paper.paper_run(0.025, Mbar=sugg.scalar).summary(10.0)
     alpha = float(tuning.lemma1_alpha(arm, paper.MBAR))
     kd = np.diag(tuning.pid_gains(0.025, paper.KR, paper.MBAR, 1.0).kd)
-    proper = paper.robust_controller(arm, 0.025)  # the paper's: ∫e_r(0) = −K_r⁻¹e_r(0)
+    proper = paper.robust_controller(arm, 0.025)  # the paper's: ∫e_r(0) = −K_r⁻¹e_r(0), the run above
     zero = ZeroStartVFC(
         proper.field, proper.Mbar, paper.KR, proper.xi, proper.sample_time, torque_limits=arm.torque_limits
     )
     early = int(round(0.1 / paper.SAMPLE_TIME))  # the first 0.1 s
     kick = {}
-    for name, ctrl in (("proper", proper), ("zero", zero)):
-        r = paper.simulate_paper(arm, ctrl)
+    for name, r in (("proper", paper_run), ("zero", paper.simulate_paper(arm, zero))):
         kick[name] = (float(np.abs(r.tau_command[:early, 1]).max()), 1e3 * r.summary(10.0)["max_distance"])
-    e0 = exp.run("xi=0.025").result.velocity_error[0]
+    e0 = paper_run.velocity_error[0]
     jump = np.diag(paper.MBAR) * np.abs(e0) / 0.025
-    up, down = centres[(0.318, 0.318)], centres[(0.318, -0.318)]
     f = _number
     items = [
         f'- **ξ is a time, in s** (printed "s⁻¹"). In η̄ = (w + e_r)/ξ and K_P = ξ⁻¹I + K_r, ξ⁻¹ adds to a '
