@@ -98,6 +98,49 @@ def point_attractor(K, y_d, y, s):
     return phi * u, phi * Du + np.outer(u, dphi_dr * ((u / r) @ Du))
 
 
+def pose_to_joint(jf, q, v):
+    """ϑ, β of a PoseToJointField as the NumPy composition it was written in (its class docstring)."""
+    p, R, J, Jd = jf.robot.frame_kinematics(q, v)
+    xi, D = jf.field.velocity_and_jacobian(p, R)
+    V = J @ v
+    dxi = D @ V
+    orient = jf.field.orientation
+    Jw, Jwd, w, wd = J[3:], Jd[3:], xi[3:], dxi[3:]
+    if orient.constraints == 3:
+        A2, A2d, b2, b2d = Jw, Jwd, w, wd
+    else:
+        S = orient.directions(R)
+        Sd = orient.directions_rate(R, S, V[3:])
+        A2, A2d, b2, b2d = S @ Jw, Sd @ Jw + S @ Jwd, S @ w, Sd @ w + S @ wd
+    A1, A1d, b1, b1d = J[:3], Jd[:3], xi[:3], dxi[:3]
+    lam = jf.damping
+    if lam == 0.0:
+        A = np.vstack([A1, A2])
+        Ainv = np.linalg.inv(A)
+        if np.sum(Ainv * Ainv) * jf.sigma_min**2 < 1.0:
+            theta = Ainv @ np.concatenate([b1, b2])
+            return theta, Ainv @ (np.concatenate([b1d, b2d]) - np.vstack([A1d, A2d]) @ theta)
+        lam = jf.singular_damping
+    n = jf.nv
+    th0, thd0 = (np.zeros(n), np.zeros(n)) if jf.nullspace is None else jf.nullspace.velocity_and_rate(q, v)
+    if jf.field.priority == "weighted":
+        wt = jf.field.orientation_weight
+        A, Ad = np.vstack([A1, wt * A2]), np.vstack([A1d, wt * A2d])
+        b, bd = np.concatenate([b1, wt * b2]), np.concatenate([b1d, wt * b2d])
+        return damped_level(A, Ad, b - A @ th0, bd - Ad @ th0 - A @ thd0, th0, thd0, lam)
+    th1, thd1 = damped_level(A1, A1d, b1 - A1 @ th0, b1d - A1d @ th0 - A1 @ thd0, th0, thd0, lam)
+    H = A1 @ A1.T
+    G1 = np.linalg.inv(H)
+    if not (np.linalg.det(H) > 0.0 and np.sum(G1 * G1) * jf.sigma_min**2 < 1.0):
+        G1 = np.linalg.inv(H + lam * lam * np.eye(3))
+    P1 = A1.T @ G1
+    P1d = A1d.T @ G1 - P1 @ (A1d @ A1.T + A1 @ A1d.T) @ G1
+    N1 = np.eye(n) - P1 @ A1
+    N1d = -(P1d @ A1 + P1 @ A1d)
+    At, Atd = A2 @ N1, A2d @ N1 + A2 @ N1d
+    return damped_level(At, Atd, b2 - A2 @ th1, b2d - A2d @ th1 - A2 @ thd1, th1, thd1, lam)
+
+
 def space_curve(G, k0, eps, mu, c0, sgn):
     """ν and Dν of a space curve's field (ImplicitCurve3D) from its geometry, in the matrix form."""
     f = G[:2]

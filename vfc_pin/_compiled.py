@@ -77,6 +77,17 @@ def tmatvec(A: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 
 @law
+def matmul(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """out = A B, (m, k) (k, n) -> (m, n), summed in index order."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            s = 0.0
+            for k in range(A.shape[1]):
+                s += A[i, k] * B[k, j]
+            out[i, j] = s
+
+
+@law
 def inverse(A: np.ndarray, out: np.ndarray) -> bool:
     """A⁻¹ into ``out`` by Gauss–Jordan with partial pivoting; False if a pivot is zero or not finite."""
     m = A.shape[0]

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import vfc_pin as vfc
+from tests import oracles
 from tests.fields.test_task_to_joint import Q_READY, assert_rate_matches_fd
 from tests.test_robot import CONTINUOUS
 from vfc_pin.exceptions import InputError, NonFiniteError, ShapeError
@@ -223,6 +224,23 @@ def test_rate_ur5(ur5, rng, name, priority):
     for q, v in states(ur5, jf, rng, 4):
         for f in fields:
             assert_rate_matches_fd(f, q, v)
+
+
+@pytest.mark.parametrize("priority", ["position", "weighted"])
+@pytest.mark.parametrize("name", ["R_d", "axis fixed", "axis curved"])
+def test_the_compiled_mapping_is_its_oracle(ur5, panda, rng, name, priority):
+    """map_pose_velocity (the mapping's one body) against the NumPy composition in tests/oracles.py, 1e-10."""
+    pose = PoseField(circle_3d(**CIRCLE), ORIENTATIONS[name](), priority=priority, orientation_weight=0.3)
+    fields = [
+        task_to_joint(pose, ur5),
+        task_to_joint(pose, ur5, damping=0.05),
+        task_to_joint(pose, panda),
+        task_to_joint(pose, panda, nullspace=JointPointAttractor(Q_READY, [1, 2, 1, 2, 1, 2, 1], panda)),
+    ]
+    for jf in fields:
+        for q, v in states(jf.robot, jf, rng, 3):
+            for got, want in zip(jf.velocity_and_rate(q, v), oracles.pose_to_joint(jf, q, v), strict=True):
+                np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10 * (1 + np.abs(want).max()))
 
 
 def test_rate_direction_by_differences(ur5, panda, rng):

@@ -8,12 +8,206 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray
+from .._compiled import inverse, law, matmul, matvec, regular_inverse_into
 from ..exceptions import InputError
-from .base import JointField, TaskField, damped_level, mapping_options, regular_inverse
+from .base import JointField, TaskField, damped_level_into, mapping_options, regular_inverse
 from .pose import PoseField
 
 if TYPE_CHECKING:
     from ..robot import Robot
+
+
+@law
+def pose_rows(
+    J: FloatArray,
+    Jd: FloatArray,
+    xi: FloatArray,
+    dxi: FloatArray,
+    S: FloatArray,
+    Sd: FloatArray,
+    full: bool,
+    A: FloatArray,
+    Ad: FloatArray,
+    b: FloatArray,
+    bd: FloatArray,
+) -> None:
+    """The rows A = [J_v; S J_ω], Ȧ, and targets b = [ν; S ω_d], ḃ of :class:`PoseToJointField`, into A … bd.
+
+    ``full`` (a fixed rotation, S = I): the ω rows as they are; else S (k, 3)
+    and its rate Ṡ: Ȧ2 = Ṡ J_ω + S J̇_ω, ḃ2 = Ṡ ω_d + S ω̇_d. xi = (ν, ω_d),
+    dxi = Dξ J v its rate.
+    """
+    n = J.shape[1]
+    for i in range(3):
+        for j in range(n):
+            A[i, j], Ad[i, j] = J[i, j], Jd[i, j]
+        b[i], bd[i] = xi[i], dxi[i]
+    k = 3 if full else S.shape[0]
+    for r in range(k):
+        if full:
+            for j in range(n):
+                A[3 + r, j], Ad[3 + r, j] = J[3 + r, j], Jd[3 + r, j]
+            b[3 + r], bd[3 + r] = xi[3 + r], dxi[3 + r]
+            continue
+        for j in range(n):
+            a = 0.0
+            ad = 0.0
+            for c in range(3):
+                a += S[r, c] * J[3 + c, j]
+                ad += Sd[r, c] * J[3 + c, j] + S[r, c] * Jd[3 + c, j]
+            A[3 + r, j], Ad[3 + r, j] = a, ad
+        t = 0.0
+        td = 0.0
+        for c in range(3):
+            t += S[r, c] * xi[3 + c]
+            td += Sd[r, c] * xi[3 + c] + S[r, c] * dxi[3 + c]
+        b[3 + r], bd[3 + r] = t, td
+
+
+@law
+def map_pose_velocity(
+    J: FloatArray,
+    Jd: FloatArray,
+    xi: FloatArray,
+    Dxi: FloatArray,
+    v: FloatArray,
+    S: FloatArray,
+    Sd: FloatArray,
+    full: bool,
+    tn: FloatArray,
+    bn: FloatArray,
+    lam: float,
+    weighted: bool,
+    wt: float,
+    sigma_min: float,
+    singular_damping: float,
+    theta: FloatArray,
+    beta: FloatArray,
+) -> int:
+    """ϑ and its exact β of :class:`PoseToJointField` (class docstring), into ``theta``, ``beta``.
+
+    The one body of :meth:`PoseToJointField.velocity_and_rate`, after its
+    Pinocchio pass (J, J̇ (6, nv) at q, v), the pose field's ξ (6,), Dξ (6, 6)
+    and the orientation's S, Ṡ (:func:`pose_rows`); (tn, bn) = (ϑ_N, β_N) of
+    the null-space field (zero without one). λ = 0: A⁻¹b, β = A⁻¹(ḃ − Ȧϑ)
+    while 1/‖A⁻¹‖_F >= σ_min, else λ = ``singular_damping``; then one damped
+    level on [A1; w A2] (``weighted``), or position first and the orientation
+    through N1 = I − P1A1, P1 = A1ᵀG1, G1 = (A1A1ᵀ)⁻¹ (damped, (A1A1ᵀ + λ²I)⁻¹,
+    only where 1/‖G1‖_F < σ_min²), Ṗ1 = Ȧ1ᵀG1 − P1(Ȧ1A1ᵀ + A1Ȧ1ᵀ)G1,
+    Ṅ1 = −(Ṗ1A1 + P1Ȧ1). Returns 1 if the square A was found singular, else 0.
+    """
+    n = J.shape[1]
+    m = 3 + (3 if full else S.shape[0])
+    V, dxi = np.empty(6), np.empty(6)
+    matvec(J, v, V)
+    matvec(Dxi, V, dxi)  # ξ̇ = Dξ (J v)
+    A, Ad, b, bd = np.empty((m, n)), np.empty((m, n)), np.empty(m), np.empty(m)
+    pose_rows(J, Jd, xi, dxi, S, Sd, full, A, Ad, b, bd)
+    singular = 0
+    if lam == 0.0:
+        Ainv = np.empty((m, m))
+        if regular_inverse_into(A, sigma_min, Ainv):
+            matvec(Ainv, b, theta)
+            r = np.empty(m)
+            matvec(Ad, theta, r)
+            for i in range(m):
+                r[i] = bd[i] - r[i]
+            matvec(Ainv, r, beta)
+            return 0
+        singular = 1
+        lam = singular_damping
+    if weighted:
+        for i in range(3, m):
+            for j in range(n):
+                A[i, j] *= wt
+                Ad[i, j] *= wt
+            b[i] *= wt
+            bd[i] *= wt
+        _level(A, Ad, b, bd, tn, bn, lam, A, Ad, theta, beta)
+        return singular
+    A1, A1d, A2, A2d = A[:3], Ad[:3], A[3:], Ad[3:]
+    th1, thd1 = np.empty(n), np.empty(n)
+    _level(A1, A1d, b[:3], bd[:3], tn, bn, lam, A1, A1d, th1, thd1)
+    # N1: the exact projector while A1 is regular (a damped one would let the orientation step, up
+    # to ~1/λ² large in directions A1N1 nearly kills, leak into the position)
+    H, G1 = np.empty((3, 3)), np.empty((3, 3))
+    A1t, A1dt = A1.T.copy(), A1d.T.copy()
+    matmul(A1, A1t, H)
+    det = (
+        H[0, 0] * (H[1, 1] * H[2, 2] - H[1, 2] * H[2, 1])
+        - H[0, 1] * (H[1, 0] * H[2, 2] - H[1, 2] * H[2, 0])
+        + H[0, 2] * (H[1, 0] * H[2, 1] - H[1, 1] * H[2, 0])
+    )
+    regular = False
+    if det > 0.0 and inverse(H, G1):
+        fro = 0.0
+        for i in range(3):
+            for j in range(3):
+                fro += G1[i, j] * G1[i, j]
+        regular = fro * sigma_min * sigma_min < 1.0
+    if not regular:
+        for i in range(3):
+            H[i, i] += lam * lam
+        inverse(H, G1)
+    P1, P1d, X, XG = np.empty((n, 3)), np.empty((n, 3)), np.empty((3, 3)), np.empty((3, 3))
+    matmul(A1t, G1, P1)
+    T1, T2 = np.empty((3, 3)), np.empty((3, 3))
+    matmul(A1d, A1t, T1)
+    matmul(A1, A1dt, T2)
+    for i in range(3):
+        for j in range(3):
+            X[i, j] = T1[i, j] + T2[i, j]
+    matmul(X, G1, XG)
+    T3 = np.empty((n, 3))
+    matmul(A1dt, G1, P1d)
+    matmul(P1, XG, T3)
+    for i in range(n):
+        for j in range(3):
+            P1d[i, j] -= T3[i, j]
+    N1, N1d, T4 = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    matmul(P1, A1, N1)
+    matmul(P1d, A1, N1d)
+    matmul(P1, A1d, T4)
+    for i in range(n):
+        for j in range(n):
+            N1[i, j] = (1.0 if i == j else 0.0) - N1[i, j]
+            N1d[i, j] = -(N1d[i, j] + T4[i, j])
+    k = m - 3
+    At, Atd, T5 = np.empty((k, n)), np.empty((k, n)), np.empty((k, n))
+    matmul(A2, N1, At)
+    matmul(A2d, N1, Atd)
+    matmul(A2, N1d, T5)
+    for i in range(k):
+        for j in range(n):
+            Atd[i, j] += T5[i, j]
+    _level(A2, A2d, b[3:], bd[3:], th1, thd1, lam, At, Atd, theta, beta)
+    return singular
+
+
+@law
+def _level(
+    A: FloatArray,
+    Ad: FloatArray,
+    b: FloatArray,
+    bd: FloatArray,
+    t0: FloatArray,
+    td0: FloatArray,
+    lam: float,
+    B: FloatArray,
+    Bd: FloatArray,
+    theta: FloatArray,
+    beta: FloatArray,
+) -> None:
+    """One damped level through (B, Ḃ) on r = b − A t0, ṙ = ḃ − Ȧ t0 − A ṫ0 (:func:`damped_level_into`)."""
+    m = A.shape[0]
+    r, rd, u, ud, w = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    matvec(A, t0, u)
+    matvec(Ad, t0, ud)
+    matvec(A, td0, w)
+    for i in range(m):
+        r[i] = b[i] - u[i]
+        rd[i] = bd[i] - ud[i] - w[i]
+    damped_level_into(B, Bd, r, rd, t0, td0, lam, theta, beta)
 
 
 class PoseToJointField(JointField):
@@ -87,88 +281,65 @@ class PoseToJointField(JointField):
             f"task rows < nv; {self.rows} rows, nv = {robot.nv}",
         )
         self.last_singular = False
-        self._In = np.eye(robot.nv)
+        self._zero, self._I3 = np.zeros(robot.nv), np.eye(3)
 
     def task_field(self) -> TaskField:
         """The position part ν (for distances to its curve and the viewer's overlays)."""
         return self.field.position
 
-    def _rows(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, ...]:
-        """(A1, Ȧ1, b1, ḃ1, A2, Ȧ2, b2, ḃ2) at (q, v): the position and orientation rows and targets."""
-        p, R, J, Jd = self._arm.frame_kinematics(q, v)
-        xi, D = self.field.velocity_and_jacobian(p, R)
-        V = J @ v
-        dxi = D @ V
+    def _directions(self, R: FloatArray, J: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(S, Ṡ) (k, 3) of the orientation at R and ω = J_ω v; I (unused) for a full rotation."""
         orient = self.field.orientation
-        Jw, Jwd, w, wd = J[3:], Jd[3:], xi[3:], dxi[3:]
         if orient.constraints == 3:
-            A2, A2d, b2, b2d = Jw, Jwd, w, wd
-        else:
-            S = orient.directions(R)
-            Sd = orient.directions_rate(R, S, V[3:])
-            A2, A2d = S @ Jw, Sd @ Jw + S @ Jwd
-            b2, b2d = S @ w, Sd @ w + S @ wd
-        return J[:3], Jd[:3], xi[:3], dxi[:3], A2, A2d, b2, b2d
-
-    def _square_inverse(self, A: FloatArray) -> FloatArray | None:
-        """A⁻¹, or None (and ``last_singular``) when 1/‖A⁻¹‖_F < ``sigma_min``."""
-        Ainv = regular_inverse(A, self.sigma_min)
-        self.last_singular = Ainv is None
-        return Ainv
-
-    def _projector_inverse(self, A1: FloatArray, lam: float) -> FloatArray:
-        """(A1A1ᵀ)⁻¹ for the exact null-space projector, or (A1A1ᵀ + λ²I)⁻¹ where A1 is near singular."""
-        H = A1 @ A1.T
-        if np.linalg.det(H) > 0.0:
-            Hinv = np.linalg.inv(H)
-            # regular when 1/‖H⁻¹‖_F (a lower bound of σ_min(A1)² within √3) exceeds sigma_min
-            if float(np.einsum("ij,ij->", Hinv, Hinv)) * self.sigma_min**2 < 1.0:
-                return np.asarray(Hinv, dtype=float)
-        H.flat[::4] += lam * lam
-        return np.asarray(np.linalg.inv(H), dtype=float)
+            return self._I3, self._I3
+        S = orient.directions(R)
+        return S, orient.directions_rate(R, S, J[3:] @ v)
 
     def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(ϑ [rad/s], β [rad/s²]) of the mapping (class docstring); q (nq,), v (nv,) unchecked.
 
-        The mapping's one body: one Pinocchio pass (p, R, J, J̇), the pose
-        field's (ξ, Dξ), then the chosen priority's levels.
+        One Pinocchio pass (p, R, J, J̇), the pose field's (ξ, Dξ), the
+        orientation's (S, Ṡ) and the null-space field, then the mapping's one
+        (compiled) body :func:`map_pose_velocity`.
         """
-        A1, A1d, b1, b1d, A2, A2d, b2, b2d = self._rows(q, v)
-        lam = self.damping
-        if lam == 0.0:
-            A = np.vstack([A1, A2])
-            Ainv = self._square_inverse(A)
-            if Ainv is not None:
-                theta = Ainv @ np.concatenate([b1, b2])
-                return theta, Ainv @ (np.concatenate([b1d, b2d]) - np.vstack([A1d, A2d]) @ theta)
-            lam = self.singular_damping
-        if self.nullspace is not None:
-            th0, thd0 = self.nullspace.velocity_and_rate(q, v)
-        else:
-            th0, thd0 = np.zeros(self.nv), np.zeros(self.nv)
-        if self.field.priority == "weighted":
-            wt = self.field.orientation_weight
-            A, Ad = np.vstack([A1, wt * A2]), np.vstack([A1d, wt * A2d])
-            b, bd = np.concatenate([b1, wt * b2]), np.concatenate([b1d, wt * b2d])
-            return damped_level(A, Ad, b - A @ th0, bd - Ad @ th0 - A @ thd0, th0, thd0, lam)
-        # position first: ϑ1, then the orientation through N1 = I − A1⁺A1, Ṅ1 = −(Ȧ1⁺A1 + A1⁺Ȧ1).
-        # N1 is the exact projector (A1⁺ undamped) while A1 is regular: a damped one would let the
-        # orientation step, up to ~1/λ² large in directions A1N1 nearly kills, leak into the position.
-        th1, thd1 = damped_level(A1, A1d, b1 - A1 @ th0, b1d - A1d @ th0 - A1 @ thd0, th0, thd0, lam)
-        G1 = self._projector_inverse(A1, lam)
-        P1 = A1.T @ G1
-        P1d = A1d.T @ G1 - P1 @ (A1d @ A1.T + A1 @ A1d.T) @ G1
-        N1 = self._In - P1 @ A1
-        N1d = -(P1d @ A1 + P1 @ A1d)
-        At, Atd = A2 @ N1, A2d @ N1 + A2 @ N1d
-        return damped_level(At, Atd, b2 - A2 @ th1, b2d - A2d @ th1 - A2 @ thd1, th1, thd1, lam)
+        p, R, J, Jd = self._arm.frame_kinematics(q, v)
+        xi, D = self.field.velocity_and_jacobian(p, R)
+        S, Sd = self._directions(R, J, v)
+        ns = self.nullspace
+        tn, bn = (self._zero, self._zero) if ns is None else ns.velocity_and_rate(q, v)
+        theta, beta = np.empty(self.nv), np.empty(self.nv)
+        code = map_pose_velocity(
+            J,
+            Jd,
+            xi,
+            D,
+            v,
+            S,
+            Sd,
+            self.field.orientation.constraints == 3,
+            tn,
+            bn,
+            self.damping,
+            self.field.priority == "weighted",
+            self.field.orientation_weight,
+            self.sigma_min,
+            self.singular_damping,
+            theta,
+            beta,
+        )
+        self.last_singular = code == 1
+        return theta, beta
 
     # ------------------------------------------------------------ diagnostics, metrics and overlays
     def stacked_jacobian(self, q: Any) -> FloatArray:
-        """A(q) = [J_v; S J_ω], (3 + k, nv): the rows the mapping inverts."""
+        """A(q) = [J_v; S J_ω], (3 + k, nv): the rows the mapping inverts (:func:`pose_rows`)."""
         q = self._arm.check_q(q)
-        A1, _, _, _, A2, _, _, _ = self._rows(q, np.zeros(self.nv))
-        return np.vstack([A1, A2])
+        zero, n, m = self._zero, self.nv, self.rows
+        _, R, J, Jd = self._arm.frame_kinematics(q, zero)
+        S, Sd = self._directions(R, J, zero)
+        A, Ad, b, bd, six = np.empty((m, n)), np.empty((m, n)), np.empty(m), np.empty(m), np.zeros(6)
+        pose_rows(J, Jd, six, six, S, Sd, self.field.orientation.constraints == 3, A, Ad, b, bd)
+        return A
 
     def manipulability(self, q: Any) -> float:
         """Smallest singular value of the stacked rows A(q): how far from a singularity of the pose task."""
@@ -179,7 +350,7 @@ class PoseToJointField(JointField):
         A = self.stacked_jacobian(q)
         if not self.square or self.damping > 0.0:
             return bool(np.linalg.svd(A, compute_uv=False)[-1] < self.sigma_min)
-        return self._square_inverse(A) is None
+        return regular_inverse(A, self.sigma_min) is None
 
     def placements(self, Q: Any) -> tuple[FloatArray, FloatArray]:
         """Tip positions (n, 3) [m] and tool rotations (n, 3, 3) of each row of Q (n, nq)."""
