@@ -98,6 +98,72 @@ def point_attractor(K, y_d, y, s):
     return phi * u, phi * Du + np.outer(u, dphi_dr * ((u / r) @ Du))
 
 
+def _skew(a):
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def fixed_orientation(field, R):
+    """ω_d, Dω_d of FixedOrientation as the NumPy it was written in."""
+    import pinocchio as pin
+
+    E = R @ field.R_d.T
+    e = pin.log3(E)
+    g, gpr = field_rate_gain(float(np.linalg.norm(e)), field.gain, field.max_rate)
+    D = np.zeros((3, 6))
+    D[:, 3:] = -(g * np.eye(3) + gpr * np.outer(e, e)) @ pin.Jlog3(E) @ E.T
+    return -g * e, D
+
+
+def tool_axis(field, R, y, nu, Dnu):
+    """ω_d, Dω_d of ToolAxis (and its S, Ṡ at ω) as the NumPy it was written in."""
+    z = R @ field.axis
+    D = np.zeros((3, 6))
+    if field._fixed is not None:
+        d, Dd = field._fixed, None
+    else:
+        n = field._n(y)
+        rho2 = float(n @ n)
+        d = n / np.sqrt(rho2)
+        Dn = field._Dn(y)
+        Dd = (Dn - np.outer(d, d @ Dn)) / np.sqrt(rho2)
+    w = np.cross(z, d)
+    g, gpr = field_rate_gain(float(np.linalg.norm(w)), field.gain, field.max_rate)
+    M = g * np.eye(3) + gpr * np.outer(w, w)
+    D[:, 3:] = M @ (_skew(d) @ _skew(z))
+    omega = g * w
+    if Dd is not None:
+        D[:, :3] = M @ (_skew(z) @ Dd)
+        if field.feedforward:
+            m = Dn @ nu
+            w_ff = np.cross(n, m) / rho2
+            T = field._dDn(y, nu)
+            D[:, :3] += (-_skew(m) @ Dn + _skew(n) @ (T + Dn @ Dnu) - 2.0 * np.outer(w_ff, n @ Dn)) / rho2
+            omega = omega + w_ff
+    return omega, D
+
+
+def tool_axis_directions(z, omega):
+    """B normal to z from the least |z_k| axis, and Ḃ = −(B (ω × z)) zᵀ."""
+    e = np.zeros(3)
+    e[int(np.argmin(np.abs(z)))] = 1.0
+    b1 = np.cross(z, e)
+    b1 /= np.linalg.norm(b1)
+    S = np.vstack([b1, np.cross(z, b1)])
+    return S, -np.outer(S @ np.cross(omega, z), z)
+
+
+def field_rate_gain(r, gain, max_rate):
+    """g(r) = ω_max tanh(k r/ω_max)/r and g'(r)/r, from tanh directly (no series)."""
+    if np.isinf(max_rate):
+        return gain, 0.0
+    x = gain * r / max_rate
+    if x == 0.0:
+        return gain, -2.0 / 3.0 * gain * (gain / max_rate) ** 2
+    t = np.tanh(x)
+    c = gain / max_rate
+    return gain * t / x, gain * c * c * (x * (1 - t * t) - t) / x**3
+
+
 def pose_to_joint(jf, q, v):
     """ϑ, β of a PoseToJointField as the NumPy composition it was written in (its class docstring)."""
     p, R, J, Jd = jf.robot.frame_kinematics(q, v)

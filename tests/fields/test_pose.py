@@ -226,6 +226,28 @@ def test_rate_ur5(ur5, rng, name, priority):
             assert_rate_matches_fd(f, q, v)
 
 
+@pytest.mark.parametrize("name", list(ORIENTATIONS))
+def test_the_orientation_bodies_are_their_oracles(name, rng):
+    """fixed_orientation, tool_axis and the tool axis' directions against tests/oracles.py, 1e-10."""
+    field = ORIENTATIONS[name]()
+    field = FixedOrientation(field) if isinstance(field, np.ndarray) else field
+    for _ in range(10):
+        R = pin.exp3(rng.normal(size=3))
+        y, nu, Dnu = CENTER + 0.2 * rng.normal(size=3), 0.1 * rng.normal(size=3), rng.normal(size=(3, 3))
+        got = field.angular_velocity_and_jacobian(R, y, nu, Dnu)
+        if isinstance(field, ToolAxis):
+            want = oracles.tool_axis(field, R, y, nu, Dnu)
+            omega = rng.normal(size=3)
+            S = field.directions(R)
+            S_o, Sd_o = oracles.tool_axis_directions(R @ field.axis, omega)
+            np.testing.assert_allclose(S, S_o, atol=1e-14)
+            np.testing.assert_allclose(field.directions_rate(R, S, omega), Sd_o, atol=1e-14)
+        else:
+            want = oracles.fixed_orientation(field, R)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12 * (1 + np.abs(b).max()))
+
+
 @pytest.mark.parametrize("priority", ["position", "weighted"])
 @pytest.mark.parametrize("name", ["R_d", "axis fixed", "axis curved"])
 def test_the_compiled_mapping_is_its_oracle(ur5, panda, rng, name, priority):

@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, matrix, positive_scalar, vector
+from .._compiled import law
 from ..exceptions import InputError
 from .implicit_curve_2d import _H_GRAD, _H_HESS_FROM_F, _H_HESS_FROM_GRAD, _array
 
@@ -63,19 +64,7 @@ def unit_vector(x: Any, name: str) -> FloatArray:
     return np.asarray(a / n, dtype=float)
 
 
-def _skew(a: FloatArray) -> FloatArray:
-    """[a]×, the matrix of a × (·)."""
-    x, y, z = a.tolist()
-    return np.array(((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0)))
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """a × b for (3,) arrays (numpy's cross costs ~10 times more on 3-vectors: it runs once per sample)."""
-    ax, ay, az = a.tolist()
-    bx, by, bz = b.tolist()
-    return np.array((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
-
-
+@law
 def rate_gain(r: float, gain: float, max_rate: float) -> tuple[float, float]:
     """(g(r), g'(r)/r) of the bounded rate law g(r) = ω_max tanh(k r / ω_max) / r [1/s], r >= 0 [rad].
 
@@ -94,6 +83,206 @@ def rate_gain(r: float, gain: float, max_rate: float) -> tuple[float, float]:
     t = math.tanh(x)
     sech2 = 1.0 - t * t
     return gain * t / x, gain * c * c * (x * sech2 - t) / (x * x * x)
+
+
+@law
+def _skew_into(a: FloatArray, out: FloatArray) -> None:
+    """[a]×, the matrix of a × (·), into ``out`` (3, 3)."""
+    out[0, 0], out[0, 1], out[0, 2] = 0.0, -a[2], a[1]
+    out[1, 0], out[1, 1], out[1, 2] = a[2], 0.0, -a[0]
+    out[2, 0], out[2, 1], out[2, 2] = -a[1], a[0], 0.0
+
+
+@law
+def _cross_into(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
+    """a × b for (3,) arrays, into ``out``."""
+    x = a[1] * b[2] - a[2] * b[1]
+    y = a[2] * b[0] - a[0] * b[2]
+    z = a[0] * b[1] - a[1] * b[0]
+    out[0], out[1], out[2] = x, y, z
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a × b for (3,) arrays (numpy's cross costs ~10 times more on 3-vectors)."""
+    out = np.empty(3)
+    _cross_into(a, b, out)
+    return out
+
+
+@law
+def fixed_orientation(
+    e: FloatArray,
+    Jlog: FloatArray,
+    E: FloatArray,
+    gain: float,
+    max_rate: float,
+    omega: FloatArray,
+    D: FloatArray,
+) -> None:
+    """ω_d = −g e and Dω_d = [0, −(g I + (g'/|e|) e eᵀ) Jlog3(E) Eᵀ] (3, 6) of :class:`FixedOrientation`.
+
+    e = log3(E) [rad] and Jlog = Jlog3(E) from Pinocchio, E = R R_dᵀ; g by
+    :func:`rate_gain`. Into ``omega`` [rad/s] and ``D``. The field's one
+    (compiled) body.
+    """
+    g, gpr = rate_gain(np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), gain, max_rate)
+    X = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += ((g if i == k else 0.0) + gpr * e[i] * e[k]) * Jlog[k, j]
+            X[i, j] = t
+    for i in range(3):
+        omega[i] = -g * e[i]
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += X[i, k] * E[j, k]  # (X Eᵀ)_ij
+            D[i, j] = 0.0
+            D[i, 3 + j] = -t
+
+
+@law
+def tool_axis(
+    z: FloatArray,
+    n: FloatArray,
+    moving: bool,
+    Dn: FloatArray,
+    nu: FloatArray,
+    Dnu: FloatArray,
+    T: FloatArray,
+    feedforward: bool,
+    gain: float,
+    max_rate: float,
+    omega: FloatArray,
+    D: FloatArray,
+) -> None:
+    """(ω_d, Dω_d (3, 6)) of :class:`ToolAxis` at the tool axis z = R a and direction n, into omega, D.
+
+    ``moving`` False: n = d, a fixed unit direction (Dn, nu, Dnu, T unread).
+    Else n = n(y) with Dn (3, 3), T = Σ_k ν_k ∂Dn/∂y_k, and the position
+    field's ν, Dν for the feed-forward. With w = z × d, M = g I + (g'/|w|) w wᵀ:
+    ω_d = g w (+ ω_ff = n × (Dn ν) / |n|²), Dω = M [[z]× Dd, [d]×[z]×],
+    Dd = (I − d dᵀ) Dn / |n|, and the feed-forward's
+    ((−[m]× Dn + [n]× (T + Dn Dν)) − 2 ω_ff nᵀDn) / |n|² on ẏ (m = Dn ν).
+    The field's one (compiled) body.
+    """
+    d, rho2 = np.empty(3), 1.0
+    if moving:
+        rho2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2]
+        rho = np.sqrt(rho2)
+        for i in range(3):
+            d[i] = n[i] / rho
+    else:
+        rho = 1.0
+        for i in range(3):
+            d[i] = n[i]
+    w = np.empty(3)
+    _cross_into(z, d, w)
+    g, gpr = rate_gain(np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), gain, max_rate)
+    M = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = (g if i == j else 0.0) + gpr * w[i] * w[j]
+    zx, dx = np.empty((3, 3)), np.empty((3, 3))
+    _skew_into(z, zx)
+    _skew_into(d, dx)
+    DZ = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += dx[i, k] * zx[k, j]
+            DZ[i, j] = t
+    for i in range(3):
+        omega[i] = g * w[i]
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += M[i, k] * DZ[k, j]
+            D[i, 3 + j] = t
+            D[i, j] = 0.0
+    if not moving:
+        return
+    # Dd = (Dn − d (dᵀ Dn)) / |n|, then D[:, :3] = M [z]× Dd
+    dDn = np.empty(3)
+    for j in range(3):
+        dDn[j] = d[0] * Dn[0, j] + d[1] * Dn[1, j] + d[2] * Dn[2, j]
+    Dd = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            Dd[i, j] = (Dn[i, j] - d[i] * dDn[j]) / rho
+    ZD = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += zx[i, k] * Dd[k, j]
+            ZD[i, j] = t
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += M[i, k] * ZD[k, j]
+            D[i, j] = t
+    if not feedforward:
+        return
+    m, wff, nDn = np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        m[i] = Dn[i, 0] * nu[0] + Dn[i, 1] * nu[1] + Dn[i, 2] * nu[2]
+    _cross_into(n, m, wff)
+    for i in range(3):
+        wff[i] /= rho2
+    for j in range(3):
+        nDn[j] = n[0] * Dn[0, j] + n[1] * Dn[1, j] + n[2] * Dn[2, j]
+    mx, nx = np.empty((3, 3)), np.empty((3, 3))
+    _skew_into(m, mx)
+    _skew_into(n, nx)
+    U = np.empty((3, 3))  # T + Dn Dν
+    for i in range(3):
+        for j in range(3):
+            t = T[i, j]
+            for k in range(3):
+                t += Dn[i, k] * Dnu[k, j]
+            U[i, j] = t
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += -mx[i, k] * Dn[k, j] + nx[i, k] * U[k, j]
+            D[i, j] += (t - 2.0 * wff[i] * nDn[j]) / rho2
+        omega[i] += wff[i]
+
+
+@law
+def tool_axis_directions(z: FloatArray, S: FloatArray) -> None:
+    """B (2, 3): orthonormal rows normal to the unit z (from the axis e_k where |z_k| is least), into S."""
+    k = 0
+    for i in range(1, 3):
+        if abs(z[i]) < abs(z[k]):
+            k = i
+    e = np.zeros(3)
+    e[k] = 1.0
+    b1, b2 = np.empty(3), np.empty(3)
+    _cross_into(z, e, b1)
+    nb = np.sqrt(b1[0] * b1[0] + b1[1] * b1[1] + b1[2] * b1[2])
+    for i in range(3):
+        b1[i] /= nb
+    _cross_into(z, b1, b2)
+    for j in range(3):
+        S[0, j], S[1, j] = b1[j], b2[j]
+
+
+@law
+def tool_axis_directions_rate(z: FloatArray, omega: FloatArray, S: FloatArray, Sd: FloatArray) -> None:
+    """Ḃ = −(B ż) zᵀ, ż = ω × z [1/s] of the rows S = B (k, 3), into Sd."""
+    zd = np.empty(3)
+    _cross_into(omega, z, zd)
+    for r in range(S.shape[0]):
+        t = S[r, 0] * zd[0] + S[r, 1] * zd[1] + S[r, 2] * zd[2]
+        for j in range(3):
+            Sd[r, j] = -t * z[j]
 
 
 class OrientationField(ABC):
@@ -188,13 +377,11 @@ class FixedOrientation(OrientationField):
     def angular_velocity_and_jacobian(
         self, R: FloatArray, y: FloatArray, nu: FloatArray, Dnu: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
-        """(ω_d, Dω_d): ω_d = −g e and ω̇_d = −(g I + (g'/|e|) e eᵀ) Jlog3(E) Eᵀ ω (class docstring)."""
+        """(ω_d, Dω_d): ω_d = −g e, ω̇_d = −(g I + (g'/|e|) e eᵀ) Jlog3(E) Eᵀ ω (:func:`fixed_orientation`)."""
         E = R @ self.R_d.T
-        e = pin.log3(E)
-        g, gpr = rate_gain(float(np.linalg.norm(e)), self.gain, self.max_rate)
-        D = np.zeros((3, 6))
-        D[:, 3:] = -(g * np.eye(3) + gpr * np.outer(e, e)) @ pin.Jlog3(E) @ E.T
-        return -g * e, D
+        omega, D = np.empty(3), np.empty((3, 6))
+        fixed_orientation(pin.log3(E), pin.Jlog3(E), E, self.gain, self.max_rate, omega, D)
+        return omega, D
 
     def error(self, R: FloatArray, y: FloatArray) -> float:
         """The angle of R R_dᵀ [rad], in [0, π]."""
@@ -213,6 +400,7 @@ class FixedOrientation(OrientationField):
 
 
 Direction = Callable[[FloatArray], Any]
+_Z33 = np.zeros((3, 3))
 
 
 class ToolAxis(OrientationField):
@@ -340,46 +528,26 @@ class ToolAxis(OrientationField):
         derivative of Dn along ν (its second derivatives contracted with ν).
         """
         z = R @ self.axis
-        D = np.zeros((3, 6))
+        omega, D = np.empty(3), np.empty((3, 6))
         if self._fixed is not None:
-            d = self._fixed
-            Dd = None
-        else:
-            n = self._n(y)
-            rho2 = float(n @ n)
-            rho = math.sqrt(rho2)
-            d = n / rho
-            Dn = self._Dn(y)
-            Dd = (Dn - np.outer(d, d @ Dn)) / rho
-        w = _cross(z, d)
-        g, gpr = rate_gain(float(np.linalg.norm(w)), self.gain, self.max_rate)
-        M = g * np.eye(3) + gpr * np.outer(w, w)
-        zx = _skew(z)
-        D[:, 3:] = M @ (_skew(d) @ zx)
-        omega = g * w
-        if Dd is not None:
-            D[:, :3] = M @ (zx @ Dd)
-            if self.feedforward:
-                m = Dn @ nu
-                w_ff = _cross(n, m) / rho2
-                T = self._dDn(y, nu)
-                D[:, :3] += (-_skew(m) @ Dn + _skew(n) @ (T + Dn @ Dnu) - 2.0 * np.outer(w_ff, n @ Dn)) / rho2
-                omega = omega + w_ff
+            tool_axis(z, self._fixed, False, _Z33, nu, Dnu, _Z33, False, self.gain, self.max_rate, omega, D)
+            return omega, D
+        n, Dn = self._n(y), self._Dn(y)
+        T = self._dDn(y, nu) if self.feedforward else _Z33
+        tool_axis(z, n, True, Dn, nu, Dnu, T, self.feedforward, self.gain, self.max_rate, omega, D)
         return omega, D
 
     def directions(self, R: FloatArray) -> FloatArray:
         """B (2, 3): orthonormal rows normal to the tool axis z = R a (any pair: the mapping is the same)."""
-        z = R @ self.axis
-        e = np.zeros(3)
-        e[int(np.argmin(np.abs(z)))] = 1.0
-        b1 = _cross(z, e)
-        b1 /= np.linalg.norm(b1)
-        return np.vstack([b1, _cross(z, b1)])
+        S = np.empty((2, 3))
+        tool_axis_directions(R @ self.axis, S)
+        return S
 
     def directions_rate(self, R: FloatArray, S: FloatArray, omega: FloatArray) -> FloatArray:
         """Ḃ = −(B ż) zᵀ, ż = ω × z: B transported with z (keeps B z = 0 and B Bᵀ = I)."""
-        z = R @ self.axis
-        return np.asarray(-np.outer(S @ _cross(omega, z), z), dtype=float)
+        Sd = np.empty_like(S)
+        tool_axis_directions_rate(R @ self.axis, omega, S, Sd)
+        return Sd
 
     def desired_direction(self, y: Any) -> FloatArray:
         """d(y), unit (3,), world."""
