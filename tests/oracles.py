@@ -98,6 +98,19 @@ def point_attractor(K, y_d, y, s):
     return phi * u, phi * Du + np.outer(u, dphi_dr * ((u / r) @ Du))
 
 
+def contour(f, y, k0, delta2, il2):
+    """ν = −φ r + c w t̂, Dν = −φ I + a p′ᵀ + b rᵀ of Contour from its foot f, in NumPy."""
+    p, t, q = f[1:4], f[4:7], f[7:10]
+    c, cu, e, d2 = f[10:14]
+    r = y - p
+    dd = d2 + delta2
+    phi, w = k0 / np.sqrt(dd), np.exp(-d2 * il2)
+    u = t / np.linalg.norm(t)
+    a = e * (phi * t + w * cu * u + (c * w / np.linalg.norm(t)) * (q - (u @ q) * u))
+    b = (phi / dd) * r - 2.0 * c * w * il2 * u
+    return c * w * u - phi * r, -phi * np.eye(3) + np.outer(a, t) + np.outer(b, r)
+
+
 def _skew(a):
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 

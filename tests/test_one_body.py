@@ -20,6 +20,7 @@ from vfc_pin.control import robust as rb
 from vfc_pin.control._friction import FRICTION_CODES
 from vfc_pin.control.saturation import clip_into
 from vfc_pin.fields.base import damped_level_into
+from vfc_pin.fields.contour import contour_field
 from vfc_pin.fields.implicit_curve_3d import curve_field_3d
 from vfc_pin.fields.joint_point_attractor import joint_attraction
 from vfc_pin.fields.task_point_attractor import point_attraction
@@ -266,6 +267,24 @@ def test_the_task_attractor_is_its_oracle(body, m, s):
             nu_o, D_o = oracles.point_attractor(K, y_d, y, s)
             close(nu, nu_o)
             close(D, D_o)
+
+
+@pytest.mark.parametrize("body", both(contour_field), ids=["compiled", "python"])
+@pytest.mark.parametrize("m", [2, 3])
+def test_the_contour_field_is_its_oracle(body, m):
+    rng = np.random.default_rng(m)
+    for _ in range(30):
+        f = rng.normal(size=14)
+        f[10:14] = rng.uniform(0.01, 0.2), rng.normal(), rng.uniform(0, 2), rng.uniform(0, 0.01)
+        y = rng.normal(size=3)
+        if m == 2:
+            f[[3, 6, 9]] = 0.0
+            y[2] = 0.0
+        nu, D = np.empty(m), np.empty((m, m))
+        body(f, *y, 0.1, 1e-6, 25.0, nu, D)
+        nu_o, D_o = oracles.contour(f, y, 0.1, 1e-6, 25.0)
+        close(nu, nu_o[:m])
+        close(D, D_o[:m, :m])
 
 
 @pytest.mark.parametrize("body", both(curve_field_3d), ids=["compiled", "python"])

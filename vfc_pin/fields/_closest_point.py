@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from .._compiled import law
 from ..exceptions import InputError, NonFiniteError, VfcError
 from . import _spline
 
@@ -21,6 +22,139 @@ _NEWTON_TOL = 1e-8
 _NEWTON_ITERS = 12
 #: |y| [m] beyond which the squared distance to a contour (coordinates <= 1e6 m) could overflow
 _FAR = 1e150
+#: the floats of a foot: u, p (3), p′ (3), p″ (3), c, c′, e, d²
+FOOT = 14
+
+
+@law
+def foot_at(
+    seg: np.ndarray, lo: float, h: float, ih: float, u: float, y: np.ndarray, held: bool, out: np.ndarray
+) -> bool:
+    """The foot (u, p, p′, p″, c, c′, e, d²) at u into ``out``; e = 0 if ``held``; False (unwritten) if e < 0.
+
+    ``seg`` (M, 25): each piece's cubic of p(τ) (a, b, c, d rows of 3), 3a,
+    2b, 6a and the speed's cubic; τ = u − lo − i h on piece i. y (3,) [m].
+    """
+    M = seg.shape[0]
+    i = int((u - lo) * ih)
+    i = min(max(i, 0), M - 1)
+    tau = u - lo - i * h
+    S = seg[i]
+    px = ((S[0] * tau + S[3]) * tau + S[6]) * tau + S[9]
+    py = ((S[1] * tau + S[4]) * tau + S[7]) * tau + S[10]
+    pz = ((S[2] * tau + S[5]) * tau + S[8]) * tau + S[11]
+    tx = (S[12] * tau + S[15]) * tau + S[6]
+    ty = (S[13] * tau + S[16]) * tau + S[7]
+    tz = (S[14] * tau + S[17]) * tau + S[8]
+    qx, qy, qz = S[18] * tau + S[15], S[19] * tau + S[16], S[20] * tau + S[17]
+    rx, ry, rz = y[0] - px, y[1] - py, y[2] - pz
+    den = tx * tx + ty * ty + tz * tz - (rx * qx + ry * qy + rz * qz)
+    if held:
+        e = 0.0
+    elif den > 0.0:
+        e = 1.0 / den
+    else:
+        return False
+    sa, sb, sc, sd = S[21], S[22], S[23], S[24]
+    out[0], out[1], out[2], out[3] = u, px, py, pz
+    out[4], out[5], out[6], out[7], out[8], out[9] = tx, ty, tz, qx, qy, qz
+    out[10] = ((sa * tau + sb) * tau + sc) * tau + sd
+    out[11] = (3.0 * sa * tau + 2.0 * sb) * tau + sc
+    out[12], out[13] = e, rx * rx + ry * ry + rz * rz
+    return True
+
+
+@law
+def newton_foot(
+    seg: np.ndarray,
+    base: float,
+    h: float,
+    ih: float,
+    span: float,
+    closed: bool,
+    step: float,
+    u: float,
+    y: np.ndarray,
+    lo: float,
+    hi: float,
+    out: np.ndarray,
+) -> bool:
+    """Newton on g(u) = (y − p(u))·p′(u) = 0 from u in [lo, hi] (wrapped if closed); the foot into ``out``.
+
+    Each step is du = g/(|p′|² − r·p″) (the distance's second derivative,
+    > 0 at a minimum), at most ``step``; once |du| < 1e-8 m the foot is
+    evaluated at u + du (:func:`foot_at`), whose error is then O(du²). An
+    open curve's foot may be held at an end (a minimum on the boundary).
+    False if it fails (a non-positive second derivative, or no convergence).
+    """
+    M = seg.shape[0]
+    for _ in range(_NEWTON_ITERS):
+        if closed:
+            if u < base or u >= base + span:
+                u = base + (u - base) % span
+        elif u <= lo:
+            u = lo
+        elif u >= hi:
+            u = hi
+        i = min(int((u - base) * ih), M - 1)
+        tau = u - base - i * h
+        S = seg[i]
+        px = ((S[0] * tau + S[3]) * tau + S[6]) * tau + S[9]
+        py = ((S[1] * tau + S[4]) * tau + S[7]) * tau + S[10]
+        pz = ((S[2] * tau + S[5]) * tau + S[8]) * tau + S[11]
+        tx = (S[12] * tau + S[15]) * tau + S[6]
+        ty = (S[13] * tau + S[16]) * tau + S[7]
+        tz = (S[14] * tau + S[17]) * tau + S[8]
+        rx, ry, rz = y[0] - px, y[1] - py, y[2] - pz
+        den = (
+            tx * tx
+            + ty * ty
+            + tz * tz
+            - (rx * (S[18] * tau + S[15]) + ry * (S[19] * tau + S[16]) + rz * (S[20] * tau + S[17]))
+        )
+        if den <= 0.0:
+            return False
+        du = (rx * tx + ry * ty + rz * tz) / den
+        if not closed and ((u <= lo and du <= 0.0) or (u >= hi and du >= 0.0)):
+            return foot_at(seg, base, h, ih, u, y, True, out)
+        if -_NEWTON_TOL < du < _NEWTON_TOL:
+            u += du
+            if not closed:
+                u = min(max(u, lo), hi)
+            return foot_at(seg, base, h, ih, u, y, False, out)
+        if not -step < du < step:
+            du = step if du > 0.0 else -step
+        u += du
+    return False
+
+
+@law
+def warm_foot(
+    seg: np.ndarray,
+    base: float,
+    h: float,
+    ih: float,
+    span: float,
+    closed: bool,
+    step: float,
+    tube2: float,
+    f: np.ndarray,
+    y: np.ndarray,
+    out: np.ndarray,
+) -> bool:
+    """The foot of y by Newton from the previous foot f (one step first), if it lands within the tube.
+
+    False when the warm start does not apply (the caller searches globally).
+    """
+    rx, ry, rz = y[0] - f[1], y[1] - f[2], y[2] - f[3]
+    den = f[4] * f[4] + f[5] * f[5] + f[6] * f[6] - (rx * f[7] + ry * f[8] + rz * f[9])
+    if not den > 0.0:
+        return False
+    du = (rx * f[4] + ry * f[5] + rz * f[6]) / den
+    if not -step < du < step:
+        return False
+    lo, hi = base, base + span
+    return newton_foot(seg, base, h, ih, span, closed, step, f[0] + du, y, lo, hi, out) and out[13] < tube2
 
 
 class ClosestPoint:
@@ -50,108 +184,54 @@ class ClosestPoint:
             C = np.concatenate([C, np.zeros(C.shape[:2] + (1,))], axis=2)
         a, b, cc1, d = C
         S = np.asarray(speed_coef).T
-        self.seg = [tuple(row) for row in np.hstack([a, b, cc1, d, 3 * a, 2 * b, 6 * a, S]).tolist()]
+        self.seg = np.ascontiguousarray(np.hstack([a, b, cc1, d, 3 * a, 2 * b, 6 * a, S]))
         self.nodes3 = np.ascontiguousarray(np.hstack([tr.nodes, np.zeros((len(tr.nodes), 3 - dim))]))
         self.lo, self.hi, self.h, self.ih, self.M = tr.lo, tr.hi, tr.h, 1.0 / tr.h, tr.segments
         self.span = tr.hi - tr.lo
         self.tube2 = tube * tube
         self.max_step = max(tube, 4.0 * tr.h)
 
-    def foot(self, cache: tuple[float, ...] | None, y0: float, y1: float, y2: float) -> tuple[float, ...]:
-        """The closest point of the (extended) curve: one Newton step from the cached foot, then Newton.
+    def foot(self, cache: np.ndarray | None, y0: float, y1: float, y2: float) -> np.ndarray:
+        """The closest point of the curve: Newton from the cached foot (:func:`warm_foot`), else a search.
 
         ``cache`` is the previous call's foot (None: no warm start, the global search).
         """
-        f = cache
-        if f is not None:
-            u, px, py, pz, tx, ty, tz, qx, qy, qz, _, _, _, _ = f
-            rx, ry, rz = y0 - px, y1 - py, y2 - pz
-            den = tx * tx + ty * ty + tz * tz - (rx * qx + ry * qy + rz * qz)
-            if den > 0.0:
-                du = (rx * tx + ry * ty + rz * tz) / den
-                if -self.max_step < du < self.max_step:
-                    g = self.newton(u + du, y0, y1, y2, self.lo, self.hi)
-                    if g is not None and g[13] < self.tube2:
-                        return g
-        return self.search(y0, y1, y2, self.lo, self.hi)
+        if cache is not None:
+            out, y = np.empty(FOOT), np.array((y0, y1, y2))
+            if warm_foot(
+                self.seg,
+                self.lo,
+                self.h,
+                self.ih,
+                self.span,
+                self.closed,
+                self.max_step,
+                self.tube2,
+                cache,
+                y,
+                out,
+            ):
+                return out
+        return np.array(self.search(y0, y1, y2, self.lo, self.hi))
 
     def at(self, u: float, y0: float, y1: float, y2: float, held: bool) -> tuple[float, ...] | None:
         """(u, p, p′, p″, c, c′, e, d²) at u; e = 0 if ``held`` (s* pinned to an end); None if e < 0."""
-        i = int((u - self.lo) * self.ih)
-        i = min(max(i, 0), self.M - 1)
-        tau = u - self.lo - i * self.h
-        ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, Ax, Ay, Az, Bx, By, Bz, Qx, Qy, Qz, sa, sb, sc, sd = (
-            self.seg[i]
-        )
-        px, py, pz = (
-            ((ax * tau + bx) * tau + cx) * tau + dx,
-            ((ay * tau + by) * tau + cy) * tau + dy,
-            ((az * tau + bz) * tau + cz) * tau + dz,
-        )
-        tx, ty, tz = (Ax * tau + Bx) * tau + cx, (Ay * tau + By) * tau + cy, (Az * tau + Bz) * tau + cz
-        qx, qy, qz = Qx * tau + Bx, Qy * tau + By, Qz * tau + Bz
-        rx, ry, rz = y0 - px, y1 - py, y2 - pz
-        den = tx * tx + ty * ty + tz * tz - (rx * qx + ry * qy + rz * qz)
-        if held:
-            e = 0.0
-        elif den > 0.0:
-            e = 1.0 / den
-        else:
+        out = np.empty(FOOT)
+        if not foot_at(self.seg, self.lo, self.h, self.ih, u, np.array((y0, y1, y2)), held, out):
             return None
-        c = ((sa * tau + sb) * tau + sc) * tau + sd
-        cu = (3.0 * sa * tau + 2.0 * sb) * tau + sc
-        return (u, px, py, pz, tx, ty, tz, qx, qy, qz, c, cu, e, rx * rx + ry * ry + rz * rz)
+        return tuple(out.tolist())
 
     def newton(
         self, u: float, y0: float, y1: float, y2: float, lo: float, hi: float
     ) -> tuple[float, ...] | None:
-        """Newton on g(u) = (y − p(u))·p′(u) = 0 from u in [lo, hi] (wrapped if closed); None if it fails.
-
-        Each step is du = g/(|p′|² − r·p″) (the distance's second derivative,
-        > 0 at a minimum); once |du| < 1e-8 m the foot is re-evaluated at
-        u + du, whose error is then O(du²). An open curve's foot may be held at
-        an end (a minimum on the boundary).
-        """
-        closed, span, seg = self.closed, self.span, self.seg
-        base, h, ih, M, step = self.lo, self.h, self.ih, self.M, self.max_step
-        for _ in range(_NEWTON_ITERS):
-            if closed:
-                if u < base or u >= base + span:
-                    u = base + (u - base) % span
-            elif u <= lo:
-                u = lo
-            elif u >= hi:
-                u = hi
-            i = min(int((u - base) * ih), M - 1)
-            tau = u - base - i * h
-            ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, Ax, Ay, Az, Bx, By, Bz, Qx, Qy, Qz, *_ = seg[i]
-            px, py, pz = (
-                ((ax * tau + bx) * tau + cx) * tau + dx,
-                ((ay * tau + by) * tau + cy) * tau + dy,
-                ((az * tau + bz) * tau + cz) * tau + dz,
-            )
-            tx, ty, tz = (Ax * tau + Bx) * tau + cx, (Ay * tau + By) * tau + cy, (Az * tau + Bz) * tau + cz
-            rx, ry, rz = y0 - px, y1 - py, y2 - pz
-            den = (
-                tx * tx
-                + ty * ty
-                + tz * tz
-                - (rx * (Qx * tau + Bx) + ry * (Qy * tau + By) + rz * (Qz * tau + Bz))
-            )
-            if den <= 0.0:
-                return None
-            du = (rx * tx + ry * ty + rz * tz) / den
-            if not closed and ((u <= lo and du <= 0.0) or (u >= hi and du >= 0.0)):
-                return self.at(u, y0, y1, y2, True)
-            if -_NEWTON_TOL < du < _NEWTON_TOL:
-                u += du
-                if not closed:
-                    u = min(max(u, lo), hi)
-                return self.at(u, y0, y1, y2, False)
-            if not -step < du < step:
-                du = step if du > 0.0 else -step
-            u += du
-        return None
+        """Newton on (y − p(u))·p′(u) = 0 from u in [lo, hi] (:func:`newton_foot`); None if it fails."""
+        out = np.empty(FOOT)
+        y = np.array((y0, y1, y2))
+        if not newton_foot(
+            self.seg, self.lo, self.h, self.ih, self.span, self.closed, self.max_step, u, y, lo, hi, out
+        ):
+            return None
+        return tuple(out.tolist())
 
     def search(self, y0: float, y1: float, y2: float, lo: float, hi: float) -> tuple[float, ...]:
         """The closest point by a search over the nodes in [lo, hi], refined by Newton (or golden section).

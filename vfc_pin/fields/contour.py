@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, choice, flag, positive_scalar, vector
+from .._compiled import law
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _contour_inputs as _inputs
 from . import _spline
@@ -42,6 +43,53 @@ from ._closest_point import ClosestPoint
 from ._contour_inputs import Speed
 from ._trace import point_count
 from .base import TaskField
+
+
+@law
+def contour_field(
+    f: FloatArray,
+    y0: float,
+    y1: float,
+    y2: float,
+    k0: float,
+    delta2: float,
+    il2: float,
+    nu: FloatArray,
+    D: FloatArray,
+) -> None:
+    """ν [m/s] and Dν [1/s] of :class:`Contour` at y from its foot f (14 floats), into nu, D.
+
+    r = y − p, t̂ = p′/|p′|, e = f's 1/(|p′|² − r·p″), φ = k0/√(d² + δ²)
+    (δ² = ``delta2``), ψ = φ/(d² + δ²), w = exp(−d²/ℓ²) (1/ℓ² = ``il2``):
+    ν = −φ r + c w t̂ and Dν = −φ I + a p′ᵀ + b rᵀ with
+    a = e (φ p′ + w c′ t̂ + (c w/|p′|)(p″ − (t̂·p″) t̂)), b = ψ r − (2 c w/ℓ²) t̂.
+    2-D (nu of size 2) or 3-D. The field's one (compiled) body.
+    """
+    px, py, pz, tx, ty, tz, qx, qy, qz = f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9]
+    c, cu, e, d2 = f[10], f[11], f[12], f[13]
+    rx, ry, rz = y0 - px, y1 - py, y2 - pz
+    dd = d2 + delta2
+    phi = k0 / np.sqrt(dd)
+    psi = phi / dd
+    w = np.exp(-d2 * il2)
+    na = 1.0 / np.sqrt(tx * tx + ty * ty + tz * tz)
+    ux, uy, uz = tx * na, ty * na, tz * na
+    cw = c * w
+    tq = ux * qx + uy * qy + uz * qz
+    g1, g2, g3 = phi * e, w * cu * e, cw * e * na
+    a = (
+        g1 * tx + g2 * ux + g3 * (qx - tq * ux),
+        g1 * ty + g2 * uy + g3 * (qy - tq * uy),
+        g1 * tz + g2 * uz + g3 * (qz - tq * uz),
+    )
+    k = 2.0 * cw * il2
+    b = (psi * rx - k * ux, psi * ry - k * uy, psi * rz - k * uz)
+    t, r, u = (tx, ty, tz), (rx, ry, rz), (ux, uy, uz)
+    m = nu.shape[0]
+    for i in range(m):
+        nu[i] = cw * u[i] - phi * r[i]
+        for j in range(m):
+            D[i, j] = a[i] * t[j] + b[i] * r[j] - (phi if i == j else 0.0)
 
 
 class Contour(TaskField):
@@ -327,7 +375,7 @@ class Contour(TaskField):
         self._closest = ClosestPoint(tr, self._speed_coef, self.closed, self.tube)
         self._delta2 = (self.k0 / self.gain) ** 2
         self._il2 = 1.0 / self.decay**2
-        self._cache: tuple[float, ...] | None = None
+        self._cache: np.ndarray | None = None
 
     def with_speed(self, speed: Speed) -> Contour:
         """The same curve with another speed profile c(s) [m/s] (e.g. one that uses :meth:`curvature`)."""
@@ -355,49 +403,19 @@ class Contour(TaskField):
             y0, y1, y2 = y.tolist()
         f = self._closest.foot(self._cache, y0, y1, y2)
         self._cache = f
-        _, px, py, pz, tx, ty, tz, qx, qy, qz, c, cu, e, d2 = f
-        rx, ry, rz = y0 - px, y1 - py, y2 - pz
-        dd = d2 + self._delta2
-        phi = self.k0 / math.sqrt(dd)
-        psi = phi / dd
-        il2 = self._il2
-        w = math.exp(-d2 * il2)
-        na = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
-        ux, uy, uz = tx * na, ty * na, tz * na
-        cw = c * w
-        tq = ux * qx + uy * qy + uz * qz
-        g1, g2, g3 = phi * e, w * cu * e, cw * e * na
-        ax, ay, az = (
-            g1 * tx + g2 * ux + g3 * (qx - tq * ux),
-            g1 * ty + g2 * uy + g3 * (qy - tq * uy),
-            g1 * tz + g2 * uz + g3 * (qz - tq * uz),
-        )
-        k = 2.0 * cw * il2
-        bx, by, bz = psi * rx - k * ux, psi * ry - k * uy, psi * rz - k * uz
-        if self.dim == 2:
-            return np.array((cw * ux - phi * rx, cw * uy - phi * ry)), np.array(
-                (ax * tx + bx * rx - phi, ax * ty + bx * ry, ay * tx + by * rx, ay * ty + by * ry - phi)
-            ).reshape(2, 2)
-        return np.array((cw * ux - phi * rx, cw * uy - phi * ry, cw * uz - phi * rz)), np.array(
-            (
-                ax * tx + bx * rx - phi,
-                ax * ty + bx * ry,
-                ax * tz + bx * rz,
-                ay * tx + by * rx,
-                ay * ty + by * ry - phi,
-                ay * tz + by * rz,
-                az * tx + bz * rx,
-                az * ty + bz * ry,
-                az * tz + bz * rz - phi,
-            )
-        ).reshape(3, 3)
+        m = self.dim
+        nu, D = np.empty(m), np.empty((m, m))
+        contour_field(f, y0, y1, y2, self.k0, self._delta2, self._il2, nu, D)
+        return nu, D
 
     # ------------------------------------------------------------ geometry for users, plots and metrics
     def project(self, Y: Any) -> tuple[FloatArray, FloatArray]:
         """(s*, d) of each row of Y (n, dim): arc length [m] of the closest point and distance [m].
 
-        On the contour itself (an open path's straight extensions excluded); no
-        warm start, so it does not change the field's state.
+        On the contour itself (an open path's straight extensions excluded). On
+        a closed contour each row starts Newton from the previous row's foot
+        (a global search where that does not land inside the tube); it does
+        not change the field's own warm start.
         """
         Y = np.asarray(Y, dtype=float)
         if Y.ndim != 2 or Y.shape[1] != self.dim:
@@ -408,8 +426,12 @@ class Contour(TaskField):
             raise NonFiniteError("Y contains NaN or infinity", "Y")
         s, d = np.empty(len(Y)), np.empty(len(Y))
         Y3 = np.hstack([Y, np.zeros((len(Y), 3 - self.dim))])
+        cp, prev = self._closest, None
         for i, (y0, y1, y2) in enumerate(Y3.tolist()):
-            f = self._closest.search(y0, y1, y2, 0.0, self.length)
+            if self.closed:  # row after row from the last foot, as the field: exact within the tube
+                prev = f = cp.foot(prev, y0, y1, y2)
+            else:  # (the field's foot may lie on the straight extensions beyond the ends)
+                f = cp.search(y0, y1, y2, 0.0, self.length)
             s[i] = f[0] % self.length if self.closed else f[0]
             d[i] = math.sqrt(f[13])
         return s, d
