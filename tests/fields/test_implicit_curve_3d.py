@@ -348,7 +348,7 @@ def test_circle3d_distance_is_exact_against_a_dense_sampling_of_the_circle() -> 
 
 
 def test_distances_are_the_gauss_newton_step():
-    """distances = ‖Gᵀ(GGᵀ)⁺f‖, the first-order distance, for the closed-form ellipse and the generic class."""
+    """distances = ‖Gᵀ(GGᵀ)⁺f‖, the first-order distance (closed-form ellipse; the generic class)."""
     e = ellipse_3d(center=(0.4, 0.0, 0.5), semi_axes=(0.12, 0.08), normal=(0.3, -0.2, 1.0), angle=0.3)
     generic = ImplicitCurve3D(e.f1, e.f2, *e._g, *e._h)
     rng = np.random.default_rng(6)
