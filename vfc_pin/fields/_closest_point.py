@@ -157,6 +157,60 @@ def warm_foot(
     return newton_foot(seg, base, h, ih, span, closed, step, f[0] + du, y, lo, hi, out) and out[13] < tube2
 
 
+@law
+def search_foot(
+    seg: np.ndarray,
+    nodes: np.ndarray,
+    base: float,
+    h: float,
+    ih: float,
+    span: float,
+    closed: bool,
+    step: float,
+    y: np.ndarray,
+    lo: float,
+    hi: float,
+    out: np.ndarray,
+) -> bool:
+    """The closest point in [lo, hi] by a scan of the nodes and Newton from each candidate, into ``out``.
+
+    Candidates: the local minima of the node distances within one spacing of
+    the nearest (near the medial axis, two branches of the curve); the
+    closest refined foot wins. False (``out`` unspecified) when a candidate's
+    Newton fails or lands farther than its node: the caller then runs
+    :meth:`ClosestPoint.search`, which refines such spots by golden section.
+    """
+    M = seg.shape[0]
+    j0 = max(0, int(math.ceil((lo - base) * ih - 1e-9)))
+    j1 = min(M, int(math.floor((hi - base) * ih + 1e-9)))
+    n = j1 - j0 + 1
+    d2 = np.empty(n)
+    best = np.inf
+    for j in range(n):
+        dx = nodes[j0 + j, 0] - y[0]
+        dy = nodes[j0 + j, 1] - y[1]
+        dz = nodes[j0 + j, 2] - y[2]
+        d2[j] = dx * dx + dy * dy + dz * dz
+        best = min(best, d2[j])
+    wrap = closed and j0 == 0 and j1 == M
+    reach = (math.sqrt(best) + h) ** 2
+    f = np.empty(FOOT)
+    found = False
+    for j in range(n):
+        left = d2[j - 1] if j > 0 else (d2[n - 1] if wrap else np.inf)
+        right = d2[j + 1] if j < n - 1 else (d2[0] if wrap else np.inf)
+        if not (d2[j] <= left and d2[j] <= right and d2[j] <= reach):
+            continue
+        if not newton_foot(seg, base, h, ih, span, closed, step, base + (j0 + j) * h, y, lo, hi, f):
+            return False
+        if f[13] > d2[j] * (1.0 + 1e-9):
+            return False
+        if not found or f[13] < out[13]:
+            out[:] = f
+            found = True
+    return found
+
+
 class ClosestPoint:
     """The foot point p(s*) of y on an arc-length spline, with the tangent, curvature vector and c(s*) there.
 
@@ -248,6 +302,11 @@ class ClosestPoint:
                 "squared distance overflows)",
                 "y",
             )
+        out = np.empty(FOOT)
+        y = np.array((y0, y1, y2))
+        args = (self.seg, self.nodes3, self.lo, self.h, self.ih, self.span, self.closed, self.max_step)
+        if search_foot(*args, y, lo, hi, out):  # compiled: every candidate refined by Newton
+            return tuple(out.tolist())
         j0 = max(0, math.ceil((lo - self.lo) * self.ih - 1e-9))
         j1 = min(self.M, math.floor((hi - self.lo) * self.ih + 1e-9))
         N = self.nodes3[j0 : j1 + 1]

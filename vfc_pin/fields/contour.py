@@ -427,6 +427,7 @@ class Contour(TaskField):
         s, d = np.empty(len(Y)), np.empty(len(Y))
         Y3 = np.hstack([Y, np.zeros((len(Y), 3 - self.dim))])
         cp, prev = self._closest, None
+        f: Any
         for i, (y0, y1, y2) in enumerate(Y3.tolist()):
             if self.closed:  # row after row from the last foot, as the field: exact within the tube
                 prev = f = cp.foot(prev, y0, y1, y2)
