@@ -128,7 +128,7 @@ def run_case(name, robot, jf, Mbar, xi, Ts, q, v, repeat: int) -> None:
     for label, c in controllers(jf).items():
         c.reset(q, v)
         kernel = c.kernel()
-        if kernel is None:  # e.g. PassiveVFC: the loop calls its step
+        if kernel is None:  # a controller without a kernel: the loop calls its step
             continue
         kernel.sample(q, v)  # numba compiles (or loads) the law's body at the first call
         fns[f"{label} kernel().sample"] = lambda k=kernel: k.sample(q, v)

@@ -28,7 +28,7 @@ Controllers (gains from ``vfc.tuning.suggest_gains`` on the arm's circle_3d fiel
   Robust M̄         RobustVFC, the suggested constant M̄ (and φ̄ from the model when suggested)
   Robust M̄(q)      RobustVFC, M̄ = the model's M(q) (a callable) and model_estimate = the robot
   PIVFC            PIVFC, the suggested gains
-  Passive          PassiveVFC (Li and Horowitz), Ē = 20 J (it has no compiled kernel: reference loop)
+  Passive          PassiveVFC (Li and Horowitz), Ē = 20 J (its compiled law passive_law, on fastn)
 
 Each cell: the closed loop's CPU time per sample (``time.process_time``) divided by the bare
 Pinocchio calls of the same sample, timed in the same repeats (interleaved with the runs). The time

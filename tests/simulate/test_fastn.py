@@ -7,7 +7,7 @@ import pytest
 
 import vfc_pin as vfc
 from vfc_pin import paper
-from vfc_pin.control import PIVFC, InverseDynamicsVFC, RobustVFC
+from vfc_pin.control import PIVFC, InverseDynamicsVFC, PassiveVFC, RobustVFC
 from vfc_pin.exceptions import InputError, NonFiniteError
 from vfc_pin.fields import JointPointAttractor, PaperCircle, circle_3d, task_to_joint
 from vfc_pin.simulate import fastn
@@ -118,7 +118,18 @@ def _fields(name, ur5f, panda, arm3):
 @pytest.mark.filterwarnings("ignore::vfc_pin.tuning.GainWarning")  # ξ is the UR5's: random states anyway
 @pytest.mark.parametrize("arm_name", ["ur5", "panda", "square"])
 @pytest.mark.parametrize(
-    "name", ["robust", "robust_full", "pi", "pi_windup", "exact", "exact_coulomb", "exact_smooth"]
+    "name",
+    [
+        "robust",
+        "robust_full",
+        "pi",
+        "pi_windup",
+        "exact",
+        "exact_coulomb",
+        "exact_smooth",
+        "passive",
+        "passive_coulomb",
+    ],
 )
 def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, arm_name, name, rng) -> None:
     """Sample by sample at random states: τ_c, τ, ϑ and every internal to 1e-12 relative."""
@@ -139,7 +150,7 @@ def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, ar
             "tau": C[fused.tau],
             "tau_command": C[fused.tau_command],
             "desired_velocity": C[fused.theta],
-            **{key: C[row] for key, row in zip(fused.names, fused.rows, strict=True)},
+            **{key: _row(C, row) for key, row in zip(fused.names, fused.rows, strict=True)},
         }
         want = {"tau": tau, "tau_command": ref.tau_command, "desired_velocity": ref.desired_velocity}
         want.update(ref.internals())
@@ -148,6 +159,11 @@ def test_the_controller_kernel_equals_the_controllers_step(ur5f, panda, arm3, ar
             np.testing.assert_allclose(
                 got[key], val, rtol=1e-12, atol=1e-12 * (1 + np.abs(val).max()), err_msg=key
             )
+
+
+def _row(C, row):
+    """A kernel's internal signal in its buffer: a row, or (row, width) its first entries."""
+    return C[row[0], : row[1]] if isinstance(row, tuple) else C[row]
 
 
 # --------------------------------------------------------------------------------- whole runs
@@ -186,6 +202,12 @@ def _controllers(robot, jf):
         "exact_smooth": lambda: InverseDynamicsVFC(
             jf, robot, Kr=6.6, sample_time=0.002, torque_limits=lim, friction="smooth", coulomb_width=0.05
         ),
+        "passive": lambda: PassiveVFC(
+            jf, robot, energy=50.0, gamma=4.0, sample_time=0.002, torque_limits=lim
+        ),
+        "passive_coulomb": lambda: PassiveVFC(
+            jf, robot, energy=50.0, sample_time=0.002, torque_limits=low, friction=True
+        ),
         "pi_windup": lambda: PIVFC(
             jf,
             Mbar=Mbar,
@@ -211,7 +233,7 @@ def _both(robot, make, q0, duration=1.0, **opts):
 
 
 @pytest.mark.parametrize(
-    "name", ["robust", "robust_full", "pi", "pi_windup", "exact_coulomb", "exact_smooth"]
+    "name", ["robust", "robust_full", "pi", "pi_windup", "exact_coulomb", "exact_smooth", "passive_coulomb"]
 )
 @pytest.mark.parametrize(
     "opts",
@@ -232,7 +254,7 @@ def test_fastn_equals_the_reference_loop_on_a_six_joint_arm(ur5f, name, opts) ->
     for key, val in cb.internals().items():
         np.testing.assert_allclose(ca.internals()[key], val, rtol=1e-8, atol=1e-10)
     keys = ("tau", "tau_command", "desired_velocity", "e_r", "beta")
-    for key in keys + (() if name.startswith("exact") else ("phi_bar",)):
+    for key in keys + (() if name.startswith(("exact", "passive")) else ("phi_bar",)):
         np.testing.assert_allclose(getattr(ca, key), getattr(cb, key), rtol=1e-8, atol=1e-10, err_msg=key)
 
 

@@ -134,7 +134,8 @@ class Kernel:
     public ``velocity_and_rate``, then the law's compiled body) on the
     measured (q, v), writing every signal into rows of ``C`` (rows, nv),
     and returns a status code (2: a non-finite torque). The loop records a
-    sample with one copy of ``C``; ``names`` and ``rows`` say where the
+    sample with one copy of ``C``; ``names`` and ``rows`` (a row, or (row, width) for
+    a signal of ``width`` entries in its first columns) say where the
     controller's :meth:`Controller.internals` are, ``tau_command``, ``tau`` and
     ``theta`` where τ_c, sat(τ_c) and ϑ are. ``sync()`` writes the state the
     controller's own ``step`` would have left back into it (called once,
@@ -145,7 +146,7 @@ class Kernel:
     sample: Callable[[FloatArray, FloatArray], int]
     sync: Callable[[], None]
     names: tuple[str, ...]
-    rows: tuple[int, ...]
+    rows: tuple[int | tuple[int, int], ...]
     tau_command: int
     tau: int
     theta: int
@@ -157,7 +158,7 @@ class Kernel:
         sample: Callable[[FloatArray, FloatArray], int],
         publish: Callable[[], None],
         names: tuple[str, ...],
-        rows: tuple[int, ...],
+        rows: tuple[int | tuple[int, int], ...],
         tau_command: int,
         tau: int,
         theta: int,

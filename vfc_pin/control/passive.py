@@ -9,11 +9,120 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, positive_scalar, same_dims
+from .._compiled import inverse, law, matvec
+from .._linalg import symmetric_from_upper
 from ..exceptions import InputError
-from ..fields.base import JointField
+from ..fields.base import JointField, joint_velocity
 from ..robot import COULOMB_WIDTH
-from ._friction import friction_compensation, friction_option
-from .base import Controller
+from ._friction import FRICTION_CODES, compensation, friction_option
+from .base import Controller, Kernel, overrides_law
+from .saturation import clip_into
+
+#: rows of the passive law's buffer (nv wide): torques, field, e_r, the flywheel's scalars in column 0
+TAUC, TAU, THETA, BETA, ER, FLY, ENERGY, SHORT, LIM, TBAR, TBAR_F = range(11)
+ROWS = 11
+
+
+@law
+def flywheel(
+    theta: FloatArray, beta: FloatArray, M: FloatArray, Cm: FloatArray, E: float, mf: float
+) -> tuple[float, float, bool]:
+    """(V_f [rad/s], dV_f/dt [rad/s²], short) of :meth:`PassiveVFC.flywheel_velocity`.
+
+    V_f = √(2(Ē − ½ϑᵀMϑ)/m_f), dV_f/dt = −(ϑᵀMβ + ϑᵀCϑ)/(m_f V_f); both 0 and
+    ``short`` where ½ϑᵀMϑ >= Ē.
+    """
+    n = theta.shape[0]
+    tMt = 0.0
+    dEV = 0.0
+    for i in range(n):
+        for j in range(n):
+            tMt += theta[i] * M[i, j] * theta[j]
+            dEV += theta[i] * (M[i, j] * beta[j] + Cm[i, j] * theta[j])
+    rest = E - 0.5 * tMt
+    if rest <= 0.0:
+        return 0.0, 0.0, True
+    Vf = np.sqrt(2.0 * rest / mf)
+    return Vf, -dEV / (mf * Vf), False
+
+
+@law
+def passive_law(
+    v: FloatArray,
+    B: FloatArray,
+    M: FloatArray,
+    Cm: FloatArray,
+    g: FloatArray,
+    E: float,
+    mf: float,
+    gamma: float,
+    Ts: float,
+    friction: int,
+    Fv: FloatArray,
+    Fc: FloatArray,
+    ivs: float,
+    has_limits: bool,
+) -> int:
+    """One sample of :class:`PassiveVFC` on the buffer B (rows :data:`TAUC` …), ϑ, β in B[THETA], B[BETA].
+
+    With p̄ = (Mϑ, m_f V_f), w̄ = (Mβ + Cϑ, m_f V̇_f), P̄ = (Mq̇, m_f q̇_f),
+    q̄̇ = (q̇, q̇_f): τ̄ = (w̄ p̄ᵀ − p̄ w̄ᵀ + γ(p̄ P̄ᵀ − P̄ p̄ᵀ)) q̄̇ / (2Ē), V_f =
+    √(2(Ē − ½ϑᵀMϑ)/m_f), V̇_f = −(ϑᵀMβ + ϑᵀCϑ)/(m_f V_f) (0 and ``short``
+    where ½ϑᵀMϑ >= Ē); τ = τ̄_{1..n} + g (+ the friction of code ``friction``
+    at the acceleration M⁻¹τ̄ for Coulomb); q̇_f ← q̇_f + T_s τ̄_{n+1}/m_f into
+    B[FLY, 0], the augmented energy ½(q̇ᵀMq̇ + m_f q̇_f²) into B[ENERGY, 0].
+    τ̄ into B[TBAR] and B[TBAR_F, 0]. M (n, n) full, C (n, n) Christoffel, g (n,).
+    Returns 2 if τ is not finite.
+    """
+    n = v.shape[0]
+    theta, beta = B[THETA], B[BETA]
+    wf = B[FLY, 0]
+    Mt, Mb, Ct, Mv = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    matvec(M, theta, Mt)
+    matvec(M, beta, Mb)
+    matvec(Cm, theta, Ct)
+    matvec(M, v, Mv)
+    vMv = 0.0
+    for i in range(n):
+        vMv += v[i] * Mv[i]
+    Vf, dVf, short = flywheel(theta, beta, M, Cm, E, mf)
+    p, w, P, qd = np.empty(n + 1), np.empty(n + 1), np.empty(n + 1), np.empty(n + 1)
+    for i in range(n):
+        p[i], w[i], P[i], qd[i] = Mt[i], Mb[i] + Ct[i], Mv[i], v[i]
+    p[n], w[n], P[n], qd[n] = mf * Vf, mf * dVf, mf * wf, wf
+    pq = 0.0
+    wq = 0.0
+    Pq = 0.0
+    for i in range(n + 1):
+        pq += p[i] * qd[i]
+        wq += w[i] * qd[i]
+        Pq += P[i] * qd[i]
+    tb = np.empty(n + 1)
+    for i in range(n + 1):
+        tb[i] = (w[i] * pq - p[i] * wq + gamma * (p[i] * Pq - P[i] * pq)) / (2.0 * E)
+    tau = B[TAUC]
+    for i in range(n):
+        tau[i] = tb[i] + g[i]
+        B[ER, i] = theta[i] - v[i]
+    if friction != 0:  # at rest, a joint moves as M⁻¹τ̄ (gravity held): the friction it will meet
+        a = tb[:n].copy()
+        if friction == 1:
+            Minv = np.empty((n, n))
+            inverse(M, Minv)
+            matvec(Minv, tb[:n], a)
+        f = compensation(friction, v, a, Fv, Fc, ivs)
+        for i in range(n):
+            tau[i] += f[i]
+    for i in range(n):
+        B[TBAR, i] = tb[i]
+    B[TBAR_F, 0] = tb[n]
+    B[ENERGY, 0] = 0.5 * (vMv + mf * wf * wf)
+    B[FLY, 0] = wf + Ts * tb[n] / mf
+    B[SHORT, 0] = 1.0 if short else 0.0
+    if not clip_into(tau, B[LIM], has_limits, B[TAU]):
+        return 2
+    return 0
+
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -94,7 +203,9 @@ class PassiveVFC(Controller):
         self.augmented_energy = 0.0
         self.tau_bar = np.zeros(self.nv + 1)
         self.energy_short = False
-        self._lower = np.tril_indices(self.nv, -1)
+        self._B = np.zeros((ROWS, self.nv))
+        if self.torque_limits is not None:
+            self._B[LIM] = self.torque_limits
 
     def reset(self, q: Any, v: Any) -> None:
         """q̇_f(0) = √(2(Ē − ½vᵀM(q)v)/m_f): the augmented energy starts at Ē (q [rad], v [rad/s])."""
@@ -117,42 +228,62 @@ class PassiveVFC(Controller):
         with d/dt ½ϑᵀMϑ = ϑᵀMβ + ½ϑᵀṀϑ = ϑᵀMβ + ϑᵀCϑ (Ṁ = C + Cᵀ, Christoffel C); ``short``
         (and V_f = dV_f/dt = 0) where ½ϑᵀMϑ >= Ē. Arguments: ϑ, β = Dϑ·q̇, M(q), C(q, q̇).
         """
-        rest = self.energy - 0.5 * float(theta @ M @ theta)
-        if rest <= 0.0:
-            return 0.0, 0.0, True
-        Vf = math.sqrt(2.0 * rest / self.m_f)
-        dEV = float(theta @ M @ beta) + float(theta @ C @ theta)
-        return Vf, -dEV / (self.m_f * Vf), False
+        return flywheel(theta, beta, M, C, self.energy, self.m_f)  # type: ignore[no-any-return]
+
+    def _sample(self, q: FloatArray, v: FloatArray) -> int:
+        """One sample on the buffer: the field, M, C and g from Pinocchio, then :func:`passive_law`."""
+        theta, beta = joint_velocity(self.field, q, v)
+        r = self.robot
+        B = self._B
+        B[THETA], B[BETA] = theta, beta
+        M = symmetric_from_upper(pin.crba(r.model, r.data, q))
+        Cm = pin.computeCoriolisMatrix(r.model, r.data, q, v)
+        g = pin.computeGeneralizedGravity(r.model, r.data, q)
+        return passive_law(  # type: ignore[no-any-return]
+            v,
+            B,
+            M,
+            Cm,
+            g,
+            self.energy,
+            self.m_f,
+            self.gamma,
+            self.sample_time,
+            FRICTION_CODES[self.friction_model],
+            r.viscous_friction,
+            r.coulomb_friction,
+            1.0 / self.coulomb_width,
+            self.torque_limits is not None,
+        )
+
+    def _publish(self) -> None:
+        """The buffer's signals as the controller's attributes (new arrays)."""
+        B = self._B
+        self.desired_velocity, self.beta, self.e_r = B[THETA].copy(), B[BETA].copy(), B[ER].copy()
+        self.tau_command, self.tau = B[TAUC].copy(), B[TAU].copy()
+        self.flywheel_speed, self.augmented_energy = float(B[FLY, 0]), float(B[ENERGY, 0])
+        self.energy_short = bool(B[SHORT, 0])
+        self.tau_bar = np.append(B[TBAR], B[TBAR_F, 0])
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """One sample: τ = τ̄_{1..n} + g(q) (+ τ_f(v)) [N m], then q̇_f ← q̇_f + T_s τ̄_{n+1}/m_f."""
+        """One sample of :func:`passive_law`: τ = τ̄_{1..n} + g(q) (+ τ_f(v)) [N m], the flywheel stepped."""
         q, v = self._checked(q, v)
-        theta, beta = self.field.velocity_and_rate(q, v)
-        r = self.robot
-        M = np.array(pin.crba(r.model, r.data, q))  # upper triangle: mirror it
-        M[self._lower] = M.T[self._lower]
-        C = np.array(pin.computeCoriolisMatrix(r.model, r.data, q, v))
-        g = np.array(pin.computeGeneralizedGravity(r.model, r.data, q))
-        E, mf, wf = self.energy, self.m_f, self.flywheel_speed
-        Mt = M @ theta
-        Vf, dVf, short = self.flywheel_velocity(theta, beta, M, C)
-        cat = np.concatenate
-        p = cat((Mt, (mf * Vf,)))  # desired momentum M̄V̄
-        # M̄ dV̄/dt + C̄V̄
-        w = cat((M @ beta + C @ theta, (mf * dVf,)))
-        P = cat((M @ v, (mf * wf,)))  # actual momentum M̄q̄̇
-        qd = cat((v, (wf,)))
-        pq, wq, Pq = float(p @ qd), float(w @ qd), float(P @ qd)
-        tau_bar = (w * pq - p * wq + self.gamma * (p * Pq - P * pq)) / (2.0 * E)
-        tau = tau_bar[:-1] + g
-        if self.friction:  # at rest, a joint moves as M⁻¹τ̄ (gravity held): the friction it will meet
-            a = np.linalg.solve(M, tau_bar[:-1]) if self.friction_model == "coulomb" else tau_bar[:-1]
-            tau = tau + friction_compensation(self.friction_model, r, v, a, self.coulomb_width)
-        self.desired_velocity, self.beta, self.e_r = theta, beta, theta - v
-        self.augmented_energy = 0.5 * (float(v @ M @ v) + mf * wf * wf)
-        self.flywheel_speed = wf + self.sample_time * float(tau_bar[-1]) / mf
-        self.tau_bar, self.energy_short = tau_bar, short
-        return self._saturate(tau).copy()
+        self._B[FLY, 0] = self.flywheel_speed
+        self._sample(q, v)
+        self._publish()
+        return self.tau.copy()
+
+    def kernel(self) -> Kernel | None:
+        """:func:`passive_law` on this controller's buffer, for the compiled loop (``Controller.kernel``).
+
+        None when a subclass overrides the law (``step``, ``reset`` or ``internals``).
+        """
+        if overrides_law(self, PassiveVFC):
+            return None
+        self._B[FLY, 0] = self.flywheel_speed
+        names = ("e_r", "beta", "flywheel_speed", "energy", "energy_short")
+        rows = (ER, BETA, (FLY, 1), (ENERGY, 1), (SHORT, 1))
+        return Kernel.around(self._B, self._sample, self._publish, names, rows, TAUC, TAU, THETA)
 
     def internals(self) -> dict[str, FloatArray]:
         """e_r, β, the flywheel's speed q̇_f [rad/s] (next step), the augmented energy [J] and energy_short."""

@@ -86,6 +86,13 @@ def run_fastn(
     tr.Q, tr.V, tr.Qm, tr.Vm = Q[:n], V[:n], QM[:n], VM[:n]
     tr.TC, tr.TA = R[:n, ctrl.tau_command], TA[:n]
     tr.TH = R[:n, ctrl.theta] if sensors.exact else None  # ϑ at the true q only if the controller saw it
-    tr.internals = {name: R[:n, row] for name, row in zip(ctrl.names, ctrl.rows, strict=True)}
+    tr.internals = {name: _column(R[:n], row) for name, row in zip(ctrl.names, ctrl.rows, strict=True)}
     tr.rk4_steps, tr.max_substeps = rk4_steps, max_substeps
     return tr
+
+
+def _column(R: FloatArray, row: int | tuple[int, int]) -> FloatArray:
+    """The records of one internal signal: a whole row of the buffer, or (row, width) its first entries."""
+    if isinstance(row, tuple):
+        return R[:, row[0], : row[1]]
+    return R[:, row]
