@@ -5,7 +5,7 @@ inverse-dynamics VFC (4) and the robust PI/observer VFC (11)–(12), a closed-lo
 simulator with a realistic plant, and the paper's experiment.
 """
 
-from . import control, exceptions, fields, tuning, viz  # viz imports meshcat only when used
+from . import control, exceptions, fields, hardware, tuning, viz  # viz imports meshcat only when used
 from ._compiled import law
 from .exceptions import VfcError
 from .result import SimulationResult
@@ -25,6 +25,7 @@ __all__ = [
     "bundled_urdf_path",
     "exceptions",
     "fields",
+    "hardware",
     "law",
     "paper_arm",
     "tuning",

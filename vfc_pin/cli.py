@@ -113,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .paper.compare import register_cli as register_compare
 
     register_compare(sub)
+    from .hardware import register_cli as register_hardware
+
+    register_hardware(sub)
     return p
 
 

@@ -138,6 +138,25 @@ class EngineError(VfcError, RuntimeError):
     """A simulation engine (MuJoCo) could not build or run a plant of this robot."""
 
 
+class HardwareError(VfcError, RuntimeError):
+    """A run on a robot (:func:`vfc_pin.hardware.run`) stopped: a safety limit, the watchdog or a lost link.
+
+    Zero torque was written before it was raised.
+
+    Attributes:
+        reason: what stopped it ("speed", "joint_limit", "torque", "watchdog", "state", "link").
+        time: when [s], on the robot's clock from the run's first sample (NaN before it).
+        result: the log so far, a :class:`~vfc_pin.SimulationResult` (None before the first sample).
+    """
+
+    def __init__(self, message: str, reason: str, time: float = float("nan"), result: Any = None) -> None:
+        """Keep the reason, the time and the log so far."""
+        super().__init__(message)
+        self.reason = reason
+        self.time = time
+        self.result = result
+
+
 class ViewerError(VfcError, RuntimeError):
     """The meshcat viewer could not be started or reached."""
 
