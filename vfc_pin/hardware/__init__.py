@@ -13,15 +13,18 @@ from ._cli import register_cli
 from ._interface import RobotInterface, check_interface
 from ._loop import run, wait_until
 from ._safety import Safety
+from ._setups import DemoSetup, demo_setup
 from ._udp import UdpArm
 from ._virtual import VirtualArm
 
 __all__ = [
+    "DemoSetup",
     "RobotInterface",
     "Safety",
     "UdpArm",
     "VirtualArm",
     "check_interface",
+    "demo_setup",
     "register_cli",
     "run",
     "wait_until",
