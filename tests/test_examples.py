@@ -88,6 +88,21 @@ def _check_compiled_field(out, tmp_path):
     assert abs(lo - r) < 15.0 and abs(hi - r) < 15.0, run  # on the cycle, within 15 mm
 
 
+def _check_hardware_franka_adapter(out, tmp_path):
+    assert "FrankaArm has open, read, write, close: True" in out, out
+    run = next(line for line in out if line.startswith("virtual Panda:"))
+    m = re.search(
+        rf"({NUMBER}) samples at 1000 Hz, deadline misses ({NUMBER}), step p50 ({NUMBER}) ms, "
+        rf"p99 ({NUMBER}) ms, period p99 ({NUMBER}) ms",
+        run,
+    )
+    samples, misses, p50, p99, period = (float(x) for x in m.groups())
+    assert samples == 2000, run  # 2 s at 1 kHz over UDP to the virtual arm
+    assert misses < samples and 0 < p50 <= p99 and period > 0, run
+    dist = next(line for line in out if line.startswith("distance to the circle"))
+    assert math.isfinite(_numbers(dist.split(":", 1)[1])[0]), dist
+
+
 # script -> (extra arguments, check of its output lines)
 CHECKS = {
     "paper_arm.py": (["--html", "replay.html"], _check_paper_arm),
@@ -97,6 +112,7 @@ CHECKS = {
     "contour_star.py": (["--duration", "10"], _check_contour_star),  # the approach alone takes about 4 s
     "tool_axis.py": ([], _check_tool_axis),
     "compiled_field.py": (["--duration", "6"], _check_compiled_field),
+    "hardware_franka_adapter.py": ([], _check_hardware_franka_adapter),  # the virtual arm: no SDK needed
 }
 DURATION = "2"  # [s] simulated time per run
 
