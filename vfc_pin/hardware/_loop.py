@@ -80,7 +80,7 @@ def run(
     0.2 ms before each and spins the rest):
 
     1. ``interface.open()``; read the first state, ``controller.reset(q, v)``
-       on it, and time :data:`PROBE_STEPS` steps on it (then reset again): a
+       on it, and time ``PROBE_STEPS`` (5) steps on it (then reset again): a
        median step longer than half the period is refused before any torque
        is written;
     2. each period: ``read()`` the newest state; the :class:`Safety` checks

@@ -68,7 +68,7 @@ class VirtualArm:
             (from when it sent the state), in (0, 1).
         realtime: a real-time FIFO priority (1-99) for the arm's process, or
             None (normal priority); refused without the permission
-            (:attr:`realtime` says whether it got it).
+            (``realtime`` says whether it got it).
         start_timeout: how long to wait for the process to listen [s].
 
     Attributes:
