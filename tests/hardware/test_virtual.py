@@ -60,6 +60,24 @@ def test_paper_targets_at_400_hz(paper, tmp_path):
     assert page.stat().st_size > 10_000
 
 
+def test_mujoco_engine_serves_the_same_chain():
+    pytest.importorskip("mujoco")
+    s = demo_setup("paper")
+    with hw.VirtualArm(s.robot, s.sample_time, q0=s.q0, engine="mujoco", realtime=RT, **s.arm_options) as va:
+        res = hw.run(
+            hw.UdpArm(va.address, s.robot),
+            s.controller,
+            0.5,
+            safety=hw.Safety(watchdog_periods=20),
+            realtime=RT,
+        )
+    rt = va.realtime and res.info["timing"]["realtime"]
+    ref = demo_setup("paper")
+    sim = vfc.simulate(ref.robot, ref.controller, ref.q0, duration=0.6, engine="mujoco", **ref.arm_options)
+    gap = np.max(np.abs(np.interp(res.t, sim.t, sim.distance) - res.distance))
+    assert len(res) == 200 and gap < (1e-3 if rt else 2e-2), gap  # [m]; loose without the priority
+
+
 def test_udp_arm_refuses_a_robot_that_is_not_the_arm(paper, panda):
     _, va = paper
     with pytest.raises(InputError, match="is not the arm"):

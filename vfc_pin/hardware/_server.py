@@ -93,23 +93,27 @@ class _Arm:
         self.Ts_ns = round(cfg.sample_time * 1e9)
         self.window_ns = round(cfg.reply_window * self.Ts_ns)
         self.advance = build_advance(cfg.robot, cfg.sample_time, cfg.friction, cfg.engine)
-        self._warm_up()
         self.sat = saturation(cfg.torque_limits)
+        self._warm_up()
         self.session = 0
         self.hash = kinematic_hash(cfg.robot.model)
         self.pending: tuple[bytes, Any] | None = None  # a HELLO that arrived during a session
+        self.info = b""  # the INFO of the current session
 
     def _warm_up(self) -> None:
         """Run every path of the plant once (numba compiles each on its first call) before anyone waits on it.
 
-        Held at rest, pushed to break away and slide, then let go to stop again.
+        Held at rest, pushed to break away and slide, then let go to stop again; saturated and measured.
         """
         robot, q0 = self.robot, self.cfg.q0
         g, z = robot.gravity_torque(q0), np.zeros(robot.nv)
         push = g + 0.3 * np.where(np.isfinite(robot.torque_limits), robot.torque_limits, 10.0)
         q, v = q0.copy(), z.copy()
+        sensors = Sensors(robot, self.cfg.encoder_counts, None, self.cfg.velocity, 0, self.Ts)
+        sensors.start(sensors.measure_q(q), v)
         for tau in [g, g, push, push, push, -push, z, z, g, g]:
-            q, v, _ = self.advance(q, v, tau)
+            q, v, _ = self.advance(q, v, self.sat(tau))  # the saturation compiles too
+            sensors.measure(q, v)
             if not (np.isfinite(q).all() and np.isfinite(v).all()):
                 q, v = q0.copy(), z.copy()
 
@@ -144,7 +148,8 @@ class _Arm:
                 "hash": self.hash,
                 "joint_names": list(self.robot.joint_names),
             }
-            self.sock.sendto(pack_json(INFO, info), addr)
+            self.info = pack_json(INFO, info)
+            self.sock.sendto(self.info, addr)
             if hello.get("nq") == self.robot.nq and hello.get("nv") == self.robot.nv:
                 self.run_session(addr)
 
@@ -196,6 +201,10 @@ class _Arm:
             send(pack_state(session, 0, 0.0, 0, q_meas, v_meas), addr)
             deadline += Ts_ns
             event, tau, _ = self._receive(addr, deadline, 0)
+            if event == "hello" and self.pending is not None and self.pending[1] == addr:
+                self.pending = None  # the client asked again before our INFO reached it: the same session
+                send(self.info, addr)
+                continue
             if event in ("bye", "hello") or not self.alive():
                 return
             if tau is None and _now() - last_heard > cfg.idle_timeout * 1e9:
