@@ -9,10 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, integer, positive_scalar, same_dims
+from .._checks import FloatArray, integer, positive_scalar
 from ..control.base import Controller
 from ..exceptions import HardwareError, InputError
 from ..result import SimulationResult
+from ..simulate import check_controller
 from ..simulate.loop import Trace
 from ..simulate.recorder import assemble
 from ._interface import RobotInterface, check_interface
@@ -129,22 +130,8 @@ def run(
         HardwareError: a safety stop, the watchdog, or a link that fails.
     """
     check_interface(interface)
-    if not isinstance(controller, Controller):
-        raise InputError(
-            f"controller must be a vfc_pin.control.Controller, got {type(controller).__name__}", "controller"
-        )
     robot = interface.robot
-    same_dims("controller", "is for", (controller.nq, controller.nv), (robot.nq, robot.nv), "the interface")
-    if sample_time is None:
-        if not controller.sample_time:
-            raise InputError("sample_time must be given [s] (the controller has none)", "sample_time")
-        sample_time = controller.sample_time
-    Ts = positive_scalar(sample_time, "sample_time", "s")
-    if controller.sample_time and abs(controller.sample_time - Ts) > 1e-12 * Ts:
-        raise InputError(
-            f"sample_time = {Ts:g} s differs from the controller's {controller.sample_time:g} s",
-            "sample_time",
-        )
+    Ts = check_controller(controller, robot, sample_time, "the interface")
     duration = positive_scalar(duration, "duration", "s")
     N = max(1, round(duration / Ts))
     if safety is None:

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from .._checks import integer, positive_scalar
-from ..control.saturation import check_limits
 from ..exceptions import EngineError, InputError
 from ..robot import Robot
+from ..simulate import actuator_limits
 from ..simulate.plant import FRICTION_MODELS, friction_model
 from ..simulate.sensors import Sensors
 from ._server import ArmConfig, bind, build_advance
@@ -173,12 +173,7 @@ def arm_config(
             f"got {friction!r}",
             "friction",
         )
-    if torque_limits is True:
-        limits = check_limits(plant.torque_limits, plant.nv, "torque_limits")
-    elif torque_limits is None or torque_limits is False:
-        limits = None
-    else:
-        limits = check_limits(torque_limits, plant.nv)
+    limits = actuator_limits(plant, torque_limits)
     q = plant.neutral() if q0 is None else plant.check_q(q0, "q0").copy()
     plant.check_within_limits(q, "q0")
     host = check_host(host, bool(allow_remote))

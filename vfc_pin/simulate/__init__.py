@@ -40,7 +40,7 @@ RETIRED_ENGINES = {"fast2": "fastn"}
 #: the ``engine_options`` of ``engine="mujoco"`` (keywords of :class:`~vfc_pin.simulate.mujoco.MujocoPlant`)
 MUJOCO_OPTIONS = ("integrator", "timestep", "joint_limits", "contacts")
 
-__all__ = ["ENGINES", "Options", "check_options", "simulate"]
+__all__ = ["ENGINES", "Options", "actuator_limits", "check_controller", "check_options", "simulate"]
 
 
 def simulate(
@@ -278,21 +278,7 @@ def check_options(
     """
     if not isinstance(plant, Robot):
         raise InputError(f"plant must be a vfc_pin.Robot, got {type(plant).__name__}", "plant")
-    if not isinstance(controller, Controller):
-        raise InputError(
-            f"controller must be a vfc_pin.control.Controller, got {type(controller).__name__}", "controller"
-        )
-    same_dims("controller", "is for", (controller.nq, controller.nv), (plant.nq, plant.nv), "the plant")
-    if sample_time is None:
-        if not controller.sample_time:
-            raise InputError("sample_time must be given [s] (the controller has none)", "sample_time")
-        sample_time = controller.sample_time
-    Ts = positive_scalar(sample_time, "sample_time", "s")
-    if controller.sample_time and abs(controller.sample_time - Ts) > 1e-12 * Ts:
-        raise InputError(
-            f"sample_time = {Ts:g} s differs from the controller's {controller.sample_time:g} s",
-            "sample_time",
-        )
+    Ts = check_controller(controller, plant, sample_time, "the plant")
     duration = positive_scalar(duration, "duration", "s")
     q = plant.check_q(q0, "q0").copy()
     plant.check_within_limits(q, "q0")
@@ -314,12 +300,7 @@ def check_options(
             )
     width = COULOMB_WIDTH if coulomb_width is None else coulomb_width
     divergence_speed = positive_scalar(divergence_speed, "divergence_speed", "rad/s")
-    if torque_limits is True:
-        limits = check_limits(plant.torque_limits, plant.nv, "torque_limits")
-    elif torque_limits is False or torque_limits is None:
-        limits = None
-    else:
-        limits = check_limits(torque_limits, plant.nv)
+    limits = actuator_limits(plant, torque_limits)
     if substeps is not None and (
         isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1
     ):
@@ -368,6 +349,39 @@ def check_options(
         disturbance,
         lag_time,
     )
+
+
+def check_controller(controller: Any, robot: Robot, sample_time: Any, other: str) -> float:
+    """The sample time T_s [s] of a run of ``controller`` on ``robot`` (``other`` names it in messages).
+
+    InputError unless ``controller`` is a :class:`~vfc_pin.control.Controller` of the robot's (nq, nv)
+    and ``sample_time`` (default the controller's) agrees with the controller's own.
+    """
+    if not isinstance(controller, Controller):
+        raise InputError(
+            f"controller must be a vfc_pin.control.Controller, got {type(controller).__name__}", "controller"
+        )
+    same_dims("controller", "is for", (controller.nq, controller.nv), (robot.nq, robot.nv), other)
+    if sample_time is None:
+        if not controller.sample_time:
+            raise InputError("sample_time must be given [s] (the controller has none)", "sample_time")
+        sample_time = controller.sample_time
+    Ts = positive_scalar(sample_time, "sample_time", "s")
+    if controller.sample_time and abs(controller.sample_time - Ts) > 1e-12 * Ts:
+        raise InputError(
+            f"sample_time = {Ts:g} s differs from the controller's {controller.sample_time:g} s",
+            "sample_time",
+        )
+    return Ts
+
+
+def actuator_limits(plant: Robot, torque_limits: Any) -> FloatArray | None:
+    """``torque_limits`` as (nv,) limits [N m] or None: True is the URDF's ``effort``, False/None none."""
+    if torque_limits is True:
+        return check_limits(plant.torque_limits, plant.nv, "torque_limits")
+    if torque_limits is False or torque_limits is None:
+        return None
+    return check_limits(torque_limits, plant.nv)
 
 
 def _engine(opts: Options, sensors: Sensors) -> tuple[str, Plant | None, Any, dict[str, Any]]:
