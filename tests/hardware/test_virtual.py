@@ -78,10 +78,14 @@ def test_mujoco_engine_serves_the_same_chain():
     assert len(res) == 200 and gap < (1e-3 if rt else 2e-2), gap  # [m]; loose without the priority
 
 
-def test_udp_arm_refuses_a_robot_that_is_not_the_arm(paper, panda):
-    _, va = paper
+def test_udp_arm_refuses_a_robot_that_is_not_the_arm_and_another_rate(paper, panda):
+    s, va = paper
     with pytest.raises(InputError, match="is not the arm"):
         hw.UdpArm(va.address, panda).open()
+    other = demo_setup("paper", sample_time=0.005)  # 200 Hz against the arm's 400 Hz
+    with pytest.raises(InputError, match="robot runs at 0.0025 s") as info:
+        hw.run(hw.UdpArm(va.address, s.robot), other.controller, 0.1)
+    assert info.value.argument == "sample_time"
 
 
 def test_no_arm_at_the_address_is_a_hardware_error(arm):

@@ -39,7 +39,9 @@ class RobotInterface(Protocol):
             y(q) and for ``Safety(..., True)`` limits.
 
     An adapter may also have ``stats() -> dict``: numbers about the link
-    (late packets, ...) that the loop copies into ``info["timing"]``.
+    (late packets, ...) that the loop copies into ``info["timing"]``; and
+    ``sample_time``, the robot's own period [s] once open, which the loop
+    then requires of the controller.
     """
 
     nq: int

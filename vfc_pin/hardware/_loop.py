@@ -145,6 +145,14 @@ def run(
     if realtime is not None:
         realtime = integer(realtime, "realtime", 1, " (a FIFO priority, 1-99)")
     interface.open()
+    rate = getattr(interface, "sample_time", None)  # optional: the period the robot itself runs at
+    if rate and abs(rate - Ts) > 1e-9 * Ts:
+        _close(interface)
+        raise InputError(
+            f"sample_time = {Ts:g} s, but the robot runs at {rate:g} s per sample: the controller would "
+            "integrate with the wrong period; use the robot's",
+            "sample_time",
+        )
     wall0 = time.perf_counter()
     old_policy = realtime_priority(realtime)
     log.realtime = old_policy is not None

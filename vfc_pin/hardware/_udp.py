@@ -212,6 +212,11 @@ class UdpArm:
         self._seq_read = -1
         self._offset = math.inf
 
+    @property
+    def sample_time(self) -> float:
+        """The arm's period T_s [s] (0 before ``open``): the loop refuses another."""
+        return self.arm_sample_time
+
     def _wait_info(self, timeout: float) -> dict[str, Any] | None:
         assert self.sock is not None
         end = time.monotonic() + timeout
