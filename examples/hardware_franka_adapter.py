@@ -99,7 +99,9 @@ def main():
 
     setup = hw.demo_setup("panda")  # Panda, a circle in space, robust VFC at 1 kHz
     panda, ctrl = setup.robot, setup.controller
-    safety = hw.Safety(torque_limits=True, max_speed=2.0, joint_limits=True, watchdog_periods=20)
+    # 3 ms without a state stops the real arm; the virtual one, on a shared machine, gets 50 ms
+    watchdog = 3 if args.robot_ip else 50
+    safety = hw.Safety(torque_limits=True, max_speed=2.0, joint_limits=True, watchdog_periods=watchdog)
     methods = all(callable(getattr(FrankaArm, m, None)) for m in ("open", "read", "write", "close"))
     print(f"FrankaArm has open, read, write, close: {methods}")
     print(f"pylibfranka installed: {pylibfranka is not None}")

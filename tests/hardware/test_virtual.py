@@ -37,7 +37,9 @@ def test_paper_targets_at_400_hz(paper, tmp_path):
         hw.UdpArm(va.address, s.robot),
         s.controller,
         duration,
-        safety=hw.Safety(torque_limits=True, max_speed=10.0, watchdog_periods=20),
+        # a lax watchdog (0.25 s): this test is about the targets, and without the priority a loaded
+        # machine can hold a process off for tens of milliseconds
+        safety=hw.Safety(torque_limits=True, max_speed=10.0, watchdog_periods=100),
         realtime=RT,
     )
     timing = res.info["timing"]
@@ -132,7 +134,7 @@ def test_killing_the_arm_gives_hardware_error_within_half_a_second(paper):
                 hw.UdpArm(va.address, s.robot),
                 s.controller,
                 5.0,
-                safety=hw.Safety(watchdog_periods=10),
+                safety=hw.Safety(watchdog_periods=40),  # 0.1 s: no false stop before the kill, under load
                 realtime=RT,
             )
         caught = time.perf_counter()
