@@ -19,7 +19,7 @@ from ..simulate.recorder import assemble
 from ._interface import RobotInterface, check_interface
 from ._safety import BoundSafety, Safety
 
-#: the spin before a deadline [ns]: sleep until then, busy-wait the rest (the OS wakes late by ~0.1 ms)
+#: the spin before each deadline, in ns (sleep until then, busy-wait the rest; the OS wakes late)
 SPIN_NS = 100_000
 #: controller steps timed on the first state before the run (the rate check)
 PROBE_STEPS = 5
@@ -84,7 +84,7 @@ def run(
        on it, and time ``PROBE_STEPS`` (5) steps on it (then reset again): a
        median step longer than half the period is refused before any torque
        is written;
-    2. each period: ``read()`` the newest state; the :class:`Safety` checks
+    2. each period: ``read()`` the newest state; the :class:`~vfc_pin.hardware.Safety` checks
        it (watchdog, speed, joint limits); ``tau = controller.step(q, v)``;
        ``Safety`` clamps τ (or stops on a non-finite one); ``write(tau)``;
     3. at the end, zero torque is written and the interface closed.
@@ -110,7 +110,7 @@ def run(
     interface's ``stats()``).
 
     Args:
-        interface: the arm (:class:`RobotInterface`), e.g. a
+        interface: the arm (:class:`~vfc_pin.hardware.RobotInterface`), e.g. a
             :class:`~vfc_pin.hardware.UdpArm` to a :class:`~vfc_pin.hardware.VirtualArm`.
         controller: any :class:`~vfc_pin.control.Controller` for the arm's nq, nv.
         duration: wall time [s] to run, rounded to whole periods.

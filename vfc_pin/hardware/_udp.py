@@ -133,7 +133,7 @@ def parse_address(address: Any, allow_remote: bool = False) -> tuple[str, int]:
 
 
 class UdpArm:
-    """The :class:`~vfc_pin.hardware.RobotInterface` of an arm served over UDP (a :class:`VirtualArm`).
+    """The :class:`~vfc_pin.hardware.RobotInterface` of an arm served over UDP (a ``VirtualArm``).
 
     ``open()`` sends HELLO and waits for the arm's INFO (its nq, nv, sample
     time and kinematic hash must match ``robot``), which starts a session:
