@@ -25,6 +25,9 @@ _H_HESS_FROM_F = 1e-4
 
 
 def _scalar(val: Any, name: str) -> float:
+    """A user function's finite float value, or InputError naming the function (``name``)."""
+    if isinstance(val, float) and math.isfinite(val):  # a float or NumPy float, per sample: no array trip
+        return float(val)
     a = np.asarray(val, dtype=float)
     if a.shape != ():
         raise InputError(f"{name} returned shape {a.shape}, expected a scalar ()", name)
@@ -35,6 +38,9 @@ def _scalar(val: Any, name: str) -> float:
 
 
 def _array(val: Any, shape: tuple[int, ...], name: str) -> FloatArray:
+    """A user function's finite float array of ``shape``, or InputError naming the function (``name``)."""
+    if type(val) is np.ndarray and val.dtype == np.float64 and val.shape == shape and np.isfinite(val).all():
+        return val
     a = np.asarray(val, dtype=float)
     if a.shape != shape:
         raise InputError(f"{name} returned shape {a.shape}, expected {shape}", name)
