@@ -27,6 +27,19 @@ FOOT = 14
 
 
 @law
+def _cubic(S: np.ndarray, tau: float) -> tuple[float, float, float, float, float, float]:
+    """p(τ) and p′(τ) on one piece S of the spline table (Horner: (aτ + b)τ + c)τ + d and (3aτ + 2b)τ + c)."""
+    return (
+        ((S[0] * tau + S[3]) * tau + S[6]) * tau + S[9],
+        ((S[1] * tau + S[4]) * tau + S[7]) * tau + S[10],
+        ((S[2] * tau + S[5]) * tau + S[8]) * tau + S[11],
+        (S[12] * tau + S[15]) * tau + S[6],
+        (S[13] * tau + S[16]) * tau + S[7],
+        (S[14] * tau + S[17]) * tau + S[8],
+    )
+
+
+@law
 def foot_at(
     seg: np.ndarray, lo: float, h: float, ih: float, u: float, y: np.ndarray, held: bool, out: np.ndarray
 ) -> bool:
@@ -40,12 +53,7 @@ def foot_at(
     i = min(max(i, 0), M - 1)
     tau = u - lo - i * h
     S = seg[i]
-    px = ((S[0] * tau + S[3]) * tau + S[6]) * tau + S[9]
-    py = ((S[1] * tau + S[4]) * tau + S[7]) * tau + S[10]
-    pz = ((S[2] * tau + S[5]) * tau + S[8]) * tau + S[11]
-    tx = (S[12] * tau + S[15]) * tau + S[6]
-    ty = (S[13] * tau + S[16]) * tau + S[7]
-    tz = (S[14] * tau + S[17]) * tau + S[8]
+    px, py, pz, tx, ty, tz = _cubic(S, tau)
     qx, qy, qz = S[18] * tau + S[15], S[19] * tau + S[16], S[20] * tau + S[17]
     rx, ry, rz = y[0] - px, y[1] - py, y[2] - pz
     den = tx * tx + ty * ty + tz * tz - (rx * qx + ry * qy + rz * qz)
@@ -99,12 +107,7 @@ def newton_foot(
         i = min(int((u - base) * ih), M - 1)
         tau = u - base - i * h
         S = seg[i]
-        px = ((S[0] * tau + S[3]) * tau + S[6]) * tau + S[9]
-        py = ((S[1] * tau + S[4]) * tau + S[7]) * tau + S[10]
-        pz = ((S[2] * tau + S[5]) * tau + S[8]) * tau + S[11]
-        tx = (S[12] * tau + S[15]) * tau + S[6]
-        ty = (S[13] * tau + S[16]) * tau + S[7]
-        tz = (S[14] * tau + S[17]) * tau + S[8]
+        px, py, pz, tx, ty, tz = _cubic(S, tau)
         rx, ry, rz = y[0] - px, y[1] - py, y[2] - pz
         den = (
             tx * tx

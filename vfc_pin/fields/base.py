@@ -349,6 +349,35 @@ def regular_inverse(A: FloatArray, sigma_min: float) -> FloatArray | None:
 
 
 @law
+def square_level_into(
+    A: FloatArray,
+    Ad: FloatArray,
+    b: FloatArray,
+    bd: FloatArray,
+    sigma_min: float,
+    theta: FloatArray,
+    beta: FloatArray,
+) -> bool:
+    """θ = A⁻¹b and θ̇ = A⁻¹(ḃ − Ȧθ) of a square A, if 1/‖A⁻¹‖_F >= σ_min; False (nothing written) if not.
+
+    The exact level of the square mappings (differentiating Aθ = b), shared
+    by :func:`~vfc_pin.fields.task_to_joint.map_task_velocity` and
+    :func:`~vfc_pin.fields.pose_to_joint.map_pose_velocity`.
+    """
+    m = A.shape[0]
+    Ainv = np.empty((m, m))
+    if not regular_inverse_into(A, sigma_min, Ainv):
+        return False
+    matvec(Ainv, b, theta)
+    r = np.empty(m)
+    matvec(Ad, theta, r)
+    for i in range(m):
+        r[i] = bd[i] - r[i]
+    matvec(Ainv, r, beta)
+    return True
+
+
+@law
 def damped_level_into(
     A: FloatArray,
     Ad: FloatArray,

@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray, matrix, positive_scalar, vector
-from .._compiled import law
+from .._compiled import law, matmul
 from ..exceptions import InputError
 from .implicit_curve_2d import _H_GRAD, _H_HESS_FROM_F, _H_HESS_FROM_GRAD, _array
 
@@ -126,21 +126,17 @@ def fixed_orientation(
     (compiled) body.
     """
     g, gpr = rate_gain(np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), gain, max_rate)
-    X = np.empty((3, 3))
+    G, X, XE = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     for i in range(3):
-        for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += ((g if i == k else 0.0) + gpr * e[i] * e[k]) * Jlog[k, j]
-            X[i, j] = t
+        for k in range(3):
+            G[i, k] = (g if i == k else 0.0) + gpr * e[i] * e[k]
+    matmul(G, Jlog, X)
+    matmul(X, E.T.copy(), XE)
     for i in range(3):
         omega[i] = -g * e[i]
         for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += X[i, k] * E[j, k]  # (X Eᵀ)_ij
             D[i, j] = 0.0
-            D[i, 3 + j] = -t
+            D[i, 3 + j] = -XE[i, j]
 
 
 @law
@@ -188,20 +184,13 @@ def tool_axis(
     zx, dx = np.empty((3, 3)), np.empty((3, 3))
     _skew_into(z, zx)
     _skew_into(d, dx)
-    DZ = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += dx[i, k] * zx[k, j]
-            DZ[i, j] = t
+    DZ, MDZ = np.empty((3, 3)), np.empty((3, 3))
+    matmul(dx, zx, DZ)
+    matmul(M, DZ, MDZ)
     for i in range(3):
         omega[i] = g * w[i]
         for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += M[i, k] * DZ[k, j]
-            D[i, 3 + j] = t
+            D[i, 3 + j] = MDZ[i, j]
             D[i, j] = 0.0
     if not moving:
         return
@@ -213,19 +202,12 @@ def tool_axis(
     for i in range(3):
         for j in range(3):
             Dd[i, j] = (Dn[i, j] - d[i] * dDn[j]) / rho
-    ZD = np.empty((3, 3))
+    ZD, MZD = np.empty((3, 3)), np.empty((3, 3))
+    matmul(zx, Dd, ZD)
+    matmul(M, ZD, MZD)
     for i in range(3):
         for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += zx[i, k] * Dd[k, j]
-            ZD[i, j] = t
-    for i in range(3):
-        for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += M[i, k] * ZD[k, j]
-            D[i, j] = t
+            D[i, j] = MZD[i, j]
     if not feedforward:
         return
     m, wff, nDn = np.empty(3), np.empty(3), np.empty(3)
@@ -239,19 +221,16 @@ def tool_axis(
     mx, nx = np.empty((3, 3)), np.empty((3, 3))
     _skew_into(m, mx)
     _skew_into(n, nx)
-    U = np.empty((3, 3))  # T + Dn Dν
+    U, mDn, nU = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    matmul(Dn, Dnu, U)
     for i in range(3):
         for j in range(3):
-            t = T[i, j]
-            for k in range(3):
-                t += Dn[i, k] * Dnu[k, j]
-            U[i, j] = t
+            U[i, j] += T[i, j]  # T + Dn Dν
+    matmul(mx, Dn, mDn)
+    matmul(nx, U, nU)
     for i in range(3):
         for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += -mx[i, k] * Dn[k, j] + nx[i, k] * U[k, j]
-            D[i, j] += (t - 2.0 * wff[i] * nDn[j]) / rho2
+            D[i, j] += (nU[i, j] - mDn[i, j] - 2.0 * wff[i] * nDn[j]) / rho2
         omega[i] += wff[i]
 
 

@@ -8,9 +8,16 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import FloatArray
-from .._compiled import inverse, law, matmul, matvec, regular_inverse_into
+from .._compiled import inverse, law, matmul, matvec
 from ..exceptions import InputError
-from .base import JointField, TaskField, damped_level_into, mapping_options, regular_inverse
+from .base import (
+    JointField,
+    TaskField,
+    damped_level_into,
+    mapping_options,
+    regular_inverse,
+    square_level_into,
+)
 from .pose import PoseField
 
 if TYPE_CHECKING:
@@ -105,14 +112,7 @@ def map_pose_velocity(
     pose_rows(J, Jd, xi, dxi, S, Sd, full, A, Ad, b, bd)
     singular = 0
     if lam == 0.0:
-        Ainv = np.empty((m, m))
-        if regular_inverse_into(A, sigma_min, Ainv):
-            matvec(Ainv, b, theta)
-            r = np.empty(m)
-            matvec(Ad, theta, r)
-            for i in range(m):
-                r[i] = bd[i] - r[i]
-            matvec(Ainv, r, beta)
+        if square_level_into(A, Ad, b, bd, sigma_min, theta, beta):
             return 0
         singular = 1
         lam = singular_damping

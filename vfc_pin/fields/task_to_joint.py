@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._checks import FloatArray, rows
-from .._compiled import law, matvec, regular_inverse_into
+from .._compiled import law, matvec
 from ..exceptions import InputError
 from .base import (
     JointField,
@@ -17,6 +17,7 @@ from .base import (
     mapping_options,
     not_finite,
     regular_inverse,
+    square_level_into,
     task_velocity,
 )
 from .pose import PoseField
@@ -68,14 +69,7 @@ def map_task_velocity(
     matvec(Dnu, Jv, dnu)  # ẏ-derivative of ν: Dν J v
     singular = 0
     if lam == 0.0:
-        Jinv = np.empty((m, m))
-        if regular_inverse_into(J, sigma_min, Jinv):
-            matvec(Jinv, nu, theta)
-            r = np.empty(m)
-            matvec(Jd, theta, r)
-            for i in range(m):
-                r[i] = dnu[i] - r[i]
-            matvec(Jinv, r, beta)
+        if square_level_into(J, Jd, nu, dnu, sigma_min, theta, beta):
             return 0
         singular = 1
         lam = singular_damping
