@@ -9,6 +9,7 @@ from vfc_pin.control import (
     ComputedTorqueTracker,
     CurveTrajectory,
     PIDTracker,
+    retimed_reference,
     trajectory_for,
 )
 from vfc_pin.exceptions import ControllerStateError, InputError, SingularityError
@@ -181,3 +182,88 @@ def test_trackers_bad_input_and_state(arm, jf, start, panda):
     ctrl.reset(np.zeros(2), np.zeros(2))
     with pytest.raises(SingularityError, match="singular"):
         ctrl.step(np.zeros(2), np.zeros(2))  # stretched arm: J singular
+
+
+# ------------------------------------------------------------------------------------ re-timed clock
+def test_the_retimed_reference_has_exact_rates(rng):
+    """ẏ_r = ẏ_d ṡ and ÿ_r = ÿ_d ṡ² + ẏ_d s̈ against central differences of y_d(s(t)) along a motion."""
+    traj, e0 = CircleTrajectory((0.318, 0.318), 0.2, 0.1, start_angle=0.4), 5e-3
+    y0, vy = np.array([0.52, 0.40]), np.array([0.03, -0.05])  # a tip moving at constant velocity
+
+    def reference(t, s):
+        """(y_r, ẏ_r, ÿ_r, ṡ) at time t on the clock value s."""
+        y_d, yd, ydd = traj.state(s)
+        y = y0 + vy * t
+        ydr, yddr, sd = retimed_reference(yd, ydd, y_d - y, vy, e0)
+        return y_d, ydr, yddr, sd
+
+    h, t, s = 1e-6, 0.3, 0.7
+    _, ydr, yddr, sd = reference(t, s)
+    plus, minus = reference(t + h, s + h * sd), reference(t - h, s - h * sd)
+    np.testing.assert_allclose(ydr, (plus[0] - minus[0]) / (2 * h), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(yddr, (plus[1] - minus[1]) / (2 * h), rtol=1e-5, atol=1e-7)
+    assert sd == pytest.approx(1.0 / (1.0 + float(np.sum((traj.position(s) - y0 - vy * t) ** 2)) / e0**2))
+    on = retimed_reference(traj.velocity(s), traj.acceleration(s), np.zeros(2), traj.velocity(s), e0)
+    assert on[2] == 1.0 and np.array_equal(on[0], traj.velocity(s))  # on the reference: the nominal clock
+
+
+@pytest.mark.parametrize("cls", [ComputedTorqueTracker, PIDTracker])
+def test_a_retimed_trackers_rate_is_the_derivative_of_its_timed_field(arm, jf, start, rng, cls):
+    traj, q0 = start
+    args = (MBAR,) if cls is PIDTracker else ()
+    ctrl = cls(traj, arm, jf, *args, retime=5e-3)
+    h = 1e-6
+    for _ in range(3):
+        q, v, s = q0 + 0.02 * rng.standard_normal(2), rng.standard_normal(2), float(rng.uniform(0, 10))
+        theta, beta = ctrl.timed_field(q, v, s)
+        sd = ctrl.clock_rate
+        assert 0.0 < sd < 1.0  # off the reference: the clock slows
+        tp = ctrl.timed_field(q + h * v, v, s + h * sd)[0]
+        tm = ctrl.timed_field(q - h * v, v, s - h * sd)[0]
+        np.testing.assert_allclose(beta, (tp - tm) / (2 * h), rtol=1e-5, atol=1e-5)
+
+
+def test_the_retimed_clock_advances_by_its_rate_and_the_fixed_one_by_the_sample(arm, jf, start):
+    traj, q0 = start
+    fixed, retimed = (ComputedTorqueTracker(traj, arm, jf, retime=r) for r in (None, 5e-3))
+    q = q0 + np.array([0.01, -0.01])  # a few mm off the reference
+    for c in (fixed, retimed):
+        c.reset(q, np.zeros(2))
+        for _ in range(3):
+            c.step(q, np.zeros(2))
+    assert fixed.clock == pytest.approx(3 * TS) and fixed.internals()["clock_rate"][0] == 1.0
+    rate = retimed.internals()["clock_rate"][0]
+    assert 0.0 < rate < 1.0 and TS * rate < retimed.clock < 3 * TS
+    assert retimed.internals()["clock"][0] == pytest.approx(retimed.clock - TS * rate)  # the step's own s
+    with pytest.raises(InputError, match="retime"):
+        PIDTracker(traj, arm, jf, MBAR, retime=0.0)
+
+
+def test_a_retimed_tracker_runs_on_the_reference_loop_and_auto_picks_it(arm, jf, start):
+    """The trackers have no compiled kernel (kernel() is None): ``auto`` falls back to the reference loop, the
+    same run bit for bit; ``engine="fastn"`` says why it cannot."""
+    traj, q0 = start
+    lim = np.array([45.8, 15.0])
+
+    def run(engine):
+        c = PIDTracker(traj, arm, jf, MBAR, torque_limits=lim, retime=5e-3)
+        assert c.kernel() is None
+        return vfc.simulate(
+            arm,
+            c,
+            q0,
+            duration=1.0,
+            friction=True,
+            velocity="backward_difference",
+            torque_limits=lim,
+            engine=engine,
+        )
+
+    auto, ref = run("auto"), run("reference")
+    assert auto.info["engine"] == ref.info["engine"] == "reference"
+    np.testing.assert_array_equal(auto.q, ref.q)
+    np.testing.assert_array_equal(auto.internals["clock"], ref.internals["clock"])
+    clock = ref.internals["clock"][:, 0]
+    assert np.all(np.diff(clock) > 0) and clock[-1] < ref.t[-1]  # it ran slower than time, never backwards
+    with pytest.raises(InputError, match="kernel"):
+        run("fastn")

@@ -11,7 +11,7 @@ from .passive import PassiveVFC
 from .robust import PIVFC, RobustVFC
 from .saturation import saturate
 from .tracking import ComputedTorqueTracker, PIDTracker
-from .trajectory import CircleTrajectory, CurveTrajectory, Trajectory, trajectory_for
+from .trajectory import CircleTrajectory, CurveTrajectory, Trajectory, retimed_reference, trajectory_for
 
 __all__ = [
     "PIVFC",
@@ -25,6 +25,7 @@ __all__ = [
     "PassiveVFC",
     "RobustVFC",
     "Trajectory",
+    "retimed_reference",
     "saturate",
     "trajectory_for",
 ]

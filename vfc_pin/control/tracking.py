@@ -28,6 +28,15 @@ So the only difference with VFC is the timing: the reference moves on at
 the nominal speed whatever the arm does. Time is t = k T_s, counted from
 :meth:`~vfc_pin.control.Controller.reset`.
 
+With ``retime=e₀`` [m] the clock is re-timed from the state instead: the
+reference is y_d(s), and s runs at ṡ = 1/(1 + (|e_y|/e₀)²)
+(:func:`~vfc_pin.control.trajectory.retimed_reference`, with the exact
+ẏ_r, ÿ_r in ϑ_t and β_t), s_{k+1} = s_k + T_s ṡ_k: a tracker whose reference
+waits for the arm when it falls behind, the fair baseline for VFC's claim
+that the fixed clock, not tracking as such, makes a path cut inside. The
+clock s [s] and its rate ṡ are ``internals()["clock"]`` and ``["clock_rate"]``
+(each (1,); t and 1 on the fixed clock).
+
 The ``field`` a tracker is given (the contour's joint field, e.g.
 ``task_to_joint(PaperCircle(...), arm)``) is *not* used for control: it is
 there so that the recorder's ``distance``, ``desired_velocity`` and
@@ -52,7 +61,7 @@ from . import inverse_dynamics as ex
 from . import robust as rb
 from ._friction import FRICTION_CODES, friction_option
 from .base import Controller
-from .trajectory import Trajectory
+from .trajectory import Trajectory, retimed_reference
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -74,6 +83,7 @@ class _TimedTracker(Controller):
         Kr: Any,
         sample_time: float,
         torque_limits: Any,
+        retime: float | None,
     ) -> None:
         if sample_time is None:
             raise InputError(
@@ -97,6 +107,10 @@ class _TimedTracker(Controller):
         self.K_theta = gain_matrix(K_theta, robot.task_dim, "K_theta")
         self.Kr = gain_matrix(Kr, self.nv, "Kr")
         self.k = 0
+        #: e₀ [m] of the re-timed clock, or None for the fixed clock t = k T_s
+        self.retime = None if retime is None else positive_scalar(retime, "retime", "m")
+        #: the clock s [s] of the next step and its rate ṡ at the last one
+        self.clock, self.clock_rate, self._step_clock = 0.0, 1.0, 0.0
         m = robot.task_dim
         self.y_d, self.e_y = np.zeros(m), np.zeros(m)
 
@@ -106,6 +120,10 @@ class _TimedTracker(Controller):
         ϑ_t = J⁻¹[ẏ_d + K_ϑ(y_d − y)], β_t = J⁻¹[ÿ_d + K_ϑ(ẏ_d − J v) − J̇ ϑ_t]
         (module docstring), the trackers' one body of it; q, v unchecked
         float arrays. Also stores y_d(t) and the task error e_y = y_d − y(q) [m].
+        With ``retime``, t is the clock s and ẏ_d, ÿ_d are replaced by the
+        re-timed reference's ẏ_r, ÿ_r (exact derivatives along the motion,
+        :func:`~vfc_pin.control.trajectory.retimed_reference`); ṡ is stored
+        in ``clock_rate``.
         """
         y_d, yd_d, ydd_d = self.trajectory.state(t)
         y, J, Jd = self.robot.kinematics(q, v)
@@ -115,6 +133,8 @@ class _TimedTracker(Controller):
                 f"the task Jacobian is singular at q = {np.asarray(q).tolist()} (1/‖J⁻¹‖_F < {SIGMA_MIN:g})"
             )
         e_y = y_d - y
+        if self.retime is not None:  # y_d(s(t)): its rates on the re-timed clock
+            yd_d, ydd_d, self.clock_rate = retimed_reference(yd_d, ydd_d, e_y, J @ v, self.retime)
         Kt = self.K_theta
         theta = Jinv @ (yd_d + Kt @ e_y)
         beta = Jinv @ (ydd_d + Kt @ (yd_d - J @ v) - Jd @ theta)
@@ -122,7 +142,28 @@ class _TimedTracker(Controller):
         return theta, beta
 
     def _common_internals(self) -> dict[str, FloatArray]:
-        return {"e_r": self.e_r, "beta": self.beta, "y_d": self.y_d, "e_y": self.e_y}
+        return {
+            "e_r": self.e_r,
+            "beta": self.beta,
+            "y_d": self.y_d,
+            "e_y": self.e_y,
+            "clock": np.array([self._step_clock]),
+            "clock_rate": np.array([self.clock_rate]),
+        }
+
+    def _restart_clock(self) -> None:
+        """t = s = 0 (``reset``)."""
+        self.k = 0
+        self.clock, self.clock_rate, self._step_clock = 0.0, 1.0, 0.0
+
+    def _advance_clock(self) -> None:
+        """After a step: k ← k + 1 and s ← k T_s (fixed) or s + T_s ṡ (re-timed, explicit Euler)."""
+        self._step_clock = self.clock
+        self.k += 1
+        if self.retime is None:
+            self.clock = self.k * self.sample_time
+        else:
+            self.clock += self.sample_time * self.clock_rate
 
 
 class ComputedTorqueTracker(_TimedTracker):
@@ -146,6 +187,8 @@ class ComputedTorqueTracker(_TimedTracker):
             stick-slip: F_v v + F_c sign(v), at rest F_c in the commanded direction) or "smooth"
             (F_v v + F_c tanh(v / v_s)); see :class:`~vfc_pin.control.InverseDynamicsVFC`.
         coulomb_width: v_s [rad/s] of the smooth Coulomb model.
+        retime: e₀ [m] > 0 of a clock re-timed from the state, ṡ = 1/(1 + (|e_y|/e₀)²)
+            (module docstring); None (default): the fixed clock t = k T_s.
 
     Raises:
         InputError: a gain not SPD, T_s not > 0, a trajectory of another
@@ -164,9 +207,10 @@ class ComputedTorqueTracker(_TimedTracker):
         torque_limits: Any = None,
         friction: bool | str = False,
         coulomb_width: float = COULOMB_WIDTH,
+        retime: float | None = None,
     ) -> None:
         """Check the trajectory, model and gains."""
-        super().__init__(trajectory, robot, field, K_theta, Kr, sample_time, torque_limits)
+        super().__init__(trajectory, robot, field, K_theta, Kr, sample_time, torque_limits, retime)
         self.friction_model = friction_option(friction)
         self.friction = self.friction_model is not None
         self.coulomb_width = positive_scalar(coulomb_width, "coulomb_width", "rad/s")
@@ -177,17 +221,17 @@ class ComputedTorqueTracker(_TimedTracker):
     def reset(self, q: Any, v: Any) -> None:
         """Restart the clock at t = 0 (q [rad], v [rad/s] the first measurement, checked)."""
         self._checked_reset(q, v)
-        self.k = 0
+        self._restart_clock()
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """One sample at t = k T_s: τ = RNEA(q, v, β_t + K_r e_r) (+ τ_f(v)) [N m], then k ← k + 1.
+        """One sample at the clock s (t = k T_s, or re-timed): τ = RNEA(q, v, β_t + K_r e_r) (+ τ_f(v)) [N m].
 
         The law is (4)'s own bodies (:func:`~vfc_pin.control.inverse_dynamics.exact_acceleration`,
         :func:`~vfc_pin.control.inverse_dynamics.exact_torque`) on ϑ_t.
         """
         q, v = self._checked(q, v)
         C, r = self._C, self.robot
-        C[ex.THETA], C[ex.BETA] = self.timed_field(q, v, self.k * self.sample_time)
+        C[ex.THETA], C[ex.BETA] = self.timed_field(q, v, self.clock)
         ex.exact_acceleration(v, C, self.Kr)
         ex.exact_torque(
             pin.rnea(r.model, r.data, q, v, C[ex.ACC]),
@@ -199,18 +243,18 @@ class ComputedTorqueTracker(_TimedTracker):
         )
         self.desired_velocity, self.beta, self.e_r = C[ex.THETA].copy(), C[ex.BETA].copy(), C[ex.ER].copy()
         self.tau_command, self.tau = C[ex.TAUC].copy(), C[ex.TAU].copy()
-        self.k += 1
+        self._advance_clock()
         return self.tau.copy()
 
     def internals(self) -> dict[str, FloatArray]:
-        """e_r, β_t, y_d and e_y of the last step."""
+        """e_r, β_t, y_d, e_y, the clock s [s] and its rate ṡ of the last step."""
         return self._common_internals()
 
     def __repr__(self) -> str:
         """Gains and trajectory."""
         return (
             f"ComputedTorqueTracker(K_theta={self.K_theta.diagonal().tolist()}, "
-            f"Kr={self.Kr.diagonal().tolist()}, trajectory={self.trajectory!r})"
+            f"Kr={self.Kr.diagonal().tolist()}, retime={self.retime}, trajectory={self.trajectory!r})"
         )
 
 
@@ -240,6 +284,8 @@ class PIDTracker(_TimedTracker):
         sample_time: T_s [s] > 0.
         torque_limits: optional (nv,) saturation [N m].
         anti_windup: feed the applied torque to the observer (default True).
+        retime: e₀ [m] > 0 of a clock re-timed from the state, ṡ = 1/(1 + (|e_y|/e₀)²)
+            (module docstring); None (default): the fixed clock t = k T_s.
 
     Raises:
         InputError: a gain not SPD, ξ or T_s not > 0, a trajectory of another
@@ -259,9 +305,10 @@ class PIDTracker(_TimedTracker):
         sample_time: float = 0.0025,
         torque_limits: Any = None,
         anti_windup: bool = True,
+        retime: float | None = None,
     ) -> None:
         """Check the trajectory, model and gains."""
-        super().__init__(trajectory, robot, field, K_theta, Kr, sample_time, torque_limits)
+        super().__init__(trajectory, robot, field, K_theta, Kr, sample_time, torque_limits, retime)
         self.Mbar = gain_matrix(Mbar, self.nv, "Mbar")
         self.xi = positive_scalar(xi, "xi", "s")
         self.anti_windup = flag(anti_windup, "anti_windup")
@@ -275,19 +322,20 @@ class PIDTracker(_TimedTracker):
     def reset(self, q: Any, v: Any) -> None:
         """t = 0 and w(0) = −e_r(0), so that η̄(0) = 0 (q [rad], v [rad/s] the first measurement)."""
         q, v = self._checked_reset(q, v)
-        self.k = 0
+        self._restart_clock()
         theta = self.timed_field(q, v, 0.0)[0]
+        self.clock_rate = 1.0
         self.w = -(theta - v)
         self.eta_bar = np.zeros(self.nv)
 
     def step(self, q: Any, v: Any) -> FloatArray:
-        """One sample at t = k T_s: τ = M̄(β_t + η̄ + K_r e_r) [N m], then w ← w + T_s ẇ and k ← k + 1.
+        """One sample at the clock s: τ = M̄(β_t + η̄ + K_r e_r) [N m], then w ← w + T_s ẇ, and s advances.
 
         The law is the robust VFC's own body, :func:`~vfc_pin.control.robust.observer_law`, on ϑ_t.
         """
         q, v = self._checked(q, v)
         C = self._C
-        C[rb.THETA], C[rb.BETA] = self.timed_field(q, v, self.k * self.sample_time)
+        C[rb.THETA], C[rb.BETA] = self.timed_field(q, v, self.clock)
         C[rb.STATE] = self.w
         rb.observer_law(
             v,
@@ -303,11 +351,11 @@ class PIDTracker(_TimedTracker):
         self.desired_velocity, self.beta = C[rb.THETA].copy(), C[rb.BETA].copy()
         self.e_r, self.eta_bar, self.w = C[rb.ER].copy(), C[rb.ETA].copy(), C[rb.STATE].copy()
         self.tau_command, self.tau = C[rb.TAUC].copy(), C[rb.TAU].copy()
-        self.k += 1
+        self._advance_clock()
         return self.tau.copy()
 
     def internals(self) -> dict[str, FloatArray]:
-        """e_r, β_t, y_d, e_y, η̄ (of the last step) and w (for the next)."""
+        """e_r, β_t, y_d, e_y, clock, clock_rate, η̄ (of the last step) and w (for the next)."""
         out = self._common_internals()
         out.update(eta_bar=self.eta_bar, w=self.w)
         return out
@@ -316,5 +364,7 @@ class PIDTracker(_TimedTracker):
         """Gains and trajectory."""
         return (
             f"PIDTracker(Mbar={np.round(self.Mbar, 6).tolist()}, K_theta={self.K_theta.diagonal().tolist()}, "
-            f"Kr={self.Kr.diagonal().tolist()}, xi={self.xi:g}, trajectory={self.trajectory!r})"
+            f"Kr={self.Kr.diagonal().tolist()}, xi={self.xi:g}, retime={self.retime}, "
+            f"trajectory={self.trajectory!r}"
+            ")"
         )

@@ -14,6 +14,9 @@ compared on one plant (``vfc-pin compare``).
 - :func:`trajectory_for`: the trajectory of a task field's contour
   (:class:`~vfc_pin.fields.PaperCircle` exactly, other curves through
   ``curve_points``), starting at the contour point nearest a given position.
+- :func:`retimed_reference`: a clock re-timed from the state,
+  ṡ = 1/(1 + (|e_y|/e₀)²), and the reference y_d(s(t)) it gives, with its
+  exact time derivatives (the trackers' ``retime=e₀`` option).
 """
 
 from __future__ import annotations
@@ -265,3 +268,34 @@ def trajectory_for(field: TaskField, start: Any, speed: float | None = None, poi
     if not field.has_curve():
         raise InputError(f"{type(field).__name__} has no closed curve to follow", "field")
     return CurveTrajectory(field.curve_points(int(points)), float(speed), start=y0)
+
+
+def retimed_reference(
+    yd_d: FloatArray, ydd_d: FloatArray, e_y: FloatArray, y_rate: FloatArray, e0: float
+) -> tuple[FloatArray, FloatArray, float]:
+    """The reference on a clock re-timed from the state: (ẏ_r [m/s], ÿ_r [m/s²], ṡ [1]).
+
+    The clock s runs at ṡ = 1/(1 + (|e_y|/e₀)²): at the nominal rate while
+    the tip is on its reference (e_y = y_d(s) − y = 0), slower the farther it
+    falls behind (half the rate at |e_y| = e₀), so the reference waits for the
+    arm instead of running away from it. The reference is y_r(t) = y_d(s(t)),
+    whose exact derivatives, with ẏ_d, ÿ_d taken at s, are
+
+        ẏ_r = ẏ_d ṡ,   ÿ_r = ÿ_d ṡ² + ẏ_d s̈,
+        s̈ = dṡ/dt = −2 ṡ² (e_y · ė_y) / e₀²,   ė_y = ẏ_d ṡ − ẏ,
+
+    with ẏ = J(q)q̇ the tip's velocity ``y_rate``. The trackers advance the
+    clock by explicit Euler, s_{k+1} = s_k + T_s ṡ_k.
+
+    Args:
+        yd_d: ẏ_d(s) [m/s], (m,).
+        ydd_d: ÿ_d(s) [m/s²], (m,).
+        e_y: y_d(s) − y(q) [m], (m,).
+        y_rate: ẏ = J(q)q̇ [m/s], (m,).
+        e0: e₀ [m] > 0, the error at which the clock runs at half rate (unchecked).
+    """
+    r = float(e_y @ e_y) / (e0 * e0)
+    sd = 1.0 / (1.0 + r)
+    ey_rate = yd_d * sd - y_rate
+    sdd = -2.0 * sd * sd * float(e_y @ ey_rate) / (e0 * e0)
+    return yd_d * sd, ydd_d * (sd * sd) + yd_d * sdd, sd
