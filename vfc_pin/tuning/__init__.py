@@ -21,6 +21,11 @@ Equation numbers are the paper's ("A Robust Velocity Field Control"):
   diagonal of M(q), Sec. VI) and the scalar M̄ = c I that minimises Lemma 1's α.
 - :func:`min_xi` gives the lower bound on ξ that sampling imposes on the fast
   observer mode.
+- :func:`sampled_pi_analysis` (with :func:`sampled_loop`, :func:`xi_boundary`)
+  writes the sampled PI loop (Euler observer, backward-difference velocity,
+  held torque, an optional actuator lag) as a discrete-time linear map at
+  given configurations: its eigenvalues against ξ, and the ξ where they leave
+  the unit disc, beside :func:`min_xi`'s Euler bound.
 
 Extrema over the joint range are seeded random samples refined by a pattern
 search (:mod:`vfc_pin.tuning._search`); results that are extrema are
@@ -32,6 +37,7 @@ from .bounds import MbarSuggestion, boundary_layer_rate, lemma1_alpha, min_xi, s
 from .check import GainCheck, GainWarning, check_gains
 from .pi import PIDGains, pi_gains, pid_gains, pid_offset
 from .region import Region, flow_region, joint_range_region
+from .sampled import SampledAnalysis, sampled_loop, sampled_pi_analysis, xi_boundary
 from .suggest import GainSuggestion, suggest_gains
 
 __all__ = [
@@ -43,6 +49,7 @@ __all__ = [
     "MbarSuggestion",
     "PIDGains",
     "Region",
+    "SampledAnalysis",
     "WorstCase",
     "boundary_layer_rate",
     "check_gains",
@@ -53,6 +60,9 @@ __all__ = [
     "pi_gains",
     "pid_gains",
     "pid_offset",
+    "sampled_loop",
+    "sampled_pi_analysis",
     "suggest_gains",
     "suggest_mbar",
+    "xi_boundary",
 ]

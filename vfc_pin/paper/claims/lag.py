@@ -16,7 +16,8 @@ import numpy as np
 from ..._checks import gain_matrix, positive_scalar
 from ...exceptions import InputError
 from ...robot import Robot, paper_arm
-from ..compare import reference
+from ...tuning.sampled import xi_boundary
+from ..compare import circle_configurations, reference
 from ..setup import KR, MBAR, SAMPLE_TIME, robust_controller, simulate_paper
 from ..studies._shared import StudyResult, new_figure, sweep_table, with_flag, write_files
 
@@ -31,71 +32,23 @@ def fast_mode_xi_min(
     """The smallest ξ [s] for which the sampled fast loop of the robust VFC is stable (linear, frozen q).
 
     One eigen-direction of M(q)⁻¹M̄ with eigenvalue μ, the field and the slow
-    terms frozen: the plant q̈ = μ u_a (u = M̄⁻¹τ), the controller at t_k with
-    the backward-difference velocity v̂_k = (q_k − q_{k−1})/T_s, e_k = −v̂_k,
-    u_c,k = (w_k + e_k)/ξ + K_r e_k, w_{k+1} = w_k + T_s K_r e_k ((11)–(12),
-    explicit Euler), and the actuator of ``simulate(..., actuator_lag=T_a)``:
-    u_a,k+1 = u_c,k + (u_a,k − u_c,k)e^(−T_s/T_a), the plant held at the
-    sample's mean ū_k = u_c,k + (u_a,k − u_c,k)(T_a/T_s)(1 − e^(−T_s/T_a)),
-    q_{k+1} = q_k + T_s q̇_k + ½T_s²μū_k, q̇_{k+1} = q̇_k + T_s μ ū_k. The loop is
-    stable if every eigenvalue of this map but the one of q itself (only
-    differences of q are measured) lies inside the unit circle; the result
-    is the smallest ξ of ``xi_range`` above which it is stable (bisection to
-    1e-4 relative). Returns ``xi_range[1]`` if no ξ in range is stable.
+    terms frozen: the loop of :func:`vfc_pin.tuning.sampled_loop` (the plant
+    q̈ = μ u_a, the backward-difference velocity, the Euler observer (11)–(12),
+    the actuator of ``simulate(..., actuator_lag=T_a)``) with A = μ, and its
+    boundary :func:`vfc_pin.tuning.xi_boundary` within ``xi_range``
+    (``xi_range[1]`` if no ξ in range is stable).
     """
     mu = positive_scalar(mu, "mu")
-    Ts = positive_scalar(sample_time, "sample_time", "s")
     Ta = positive_scalar(actuator_lag, "actuator_lag", "s", allow_zero=True)
-    d = math.exp(-Ts / Ta) if Ta > 0 else 0.0
-    m = Ta / Ts * (1.0 - d) if Ta > 0 else 0.0
-
-    def stable(xi: float) -> bool:
-        # state x = (q, q_prev, qdot, u_a, w); rows are the next state as linear forms of x
-        e = np.array([-1.0 / Ts, 1.0 / Ts, 0.0, 0.0, 0.0])
-        I5 = np.eye(5)
-        uc = (I5[4] + e) / xi + Kr * e
-        ubar = uc + m * (I5[3] - uc)
-        A = np.stack(
-            [
-                I5[0] + Ts * I5[2] + 0.5 * Ts * Ts * mu * ubar,
-                I5[0],
-                I5[2] + Ts * mu * ubar,
-                uc + d * (I5[3] - uc),
-                I5[4] + Ts * Kr * e,
-            ]
-        )
-        ev = np.linalg.eigvals(A)
-        ev = ev[np.argsort(np.abs(ev - 1.0))][1:]  # drop q's own eigenvalue 1
-        return bool(np.max(np.abs(ev)) < 1.0)
-
-    lo, hi = (float(x) for x in xi_range)
-    grid = np.geomspace(lo, hi, 200)
-    flags = [stable(float(x)) for x in grid]
-    if not flags[-1]:
-        return hi
-    k = max((i for i, f in enumerate(flags) if not f), default=-1)
-    if k < 0:
-        return lo
-    a, b = float(grid[k]), float(grid[k + 1])
-    while b / a > 1.0 + 1e-4:
-        c = math.sqrt(a * b)
-        a, b = (a, c) if stable(c) else (c, b)
-    return b
+    return xi_boundary([[[mu]]], sample_time, Kr, Ta, xi_range)
 
 
 def circle_mu_range(arm: Robot | None = None, Mbar: Any = MBAR, points: int = 180) -> tuple[float, float]:
     """(min, max) eigenvalue of M(q)⁻¹M̄ along the circle (28) on the study's elbow branch."""
     arm = paper_arm() if arm is None else arm
     Mb = gain_matrix(Mbar, arm.nv, "Mbar")
-    traj, q = reference(arm)
     lo, hi = math.inf, 0.0
-    for t in np.linspace(0.0, traj.period, int(points), endpoint=False):
-        y = traj.position(float(t))
-        for _ in range(30):  # Newton from the previous point's q
-            dy = y - arm.task_position(q)
-            if float(np.linalg.norm(dy)) < 1e-12:
-                break
-            q = q + np.linalg.solve(arm.task_jacobian(q), dy)
+    for q in circle_configurations(arm, int(points))[1]:
         ev = np.linalg.eigvals(np.linalg.solve(arm.mass_matrix(q), Mb)).real
         lo, hi = min(lo, float(ev.min())), max(hi, float(ev.max()))
     return lo, hi
@@ -135,6 +88,51 @@ def lag_run(
     return {"stable": bool(stable), "max_jitter": jit, "max_distance": dist, "diverged": bool(r.diverged)}
 
 
+def bisect_xi(
+    run: Any,
+    key: str,
+    levels: Sequence[float],
+    xi_bracket: tuple[float, float],
+    bisections: int,
+    executor: Any,
+    sweep_kw: dict[str, Any],
+) -> tuple[Any, dict[float, list[float]]]:
+    """The smallest stable ξ per level of ``key``, by bisection in log ξ; all levels of a round run together.
+
+    ``run(xi=..., <key>=level)`` returns a dict with ``stable``. Each level
+    starts from ``xi_bracket`` (the smaller end must be unstable and the larger
+    stable, else its bracket is NaN) and halves it ``bisections`` times.
+
+    Returns:
+        (the table of every run, with ``xi``, ``key``, ``stable`` and ``round``;
+        per level, the bracket [largest unstable, smallest stable] ξ [s]).
+    """
+    import pandas as pd
+
+    lo0, hi0 = (float(x) for x in xi_bracket)
+    if not 0 < lo0 < hi0:
+        raise InputError(f"xi_bracket must be 0 < min < max [s], got {xi_bracket!r}", "xi_bracket")
+    first = [{"xi": x, key: a} for a in levels for x in (lo0, hi0)]
+    table = with_flag(sweep_table(run, first, executor, **sweep_kw), "stable")
+    table["round"] = 0
+    brackets: dict[float, list[float]] = {}
+    for a in levels:
+        t = table[table[key] == a].set_index("xi")["stable"]
+        ok = (not bool(t[lo0])) and bool(t[hi0])
+        brackets[a] = [lo0, hi0] if ok else [math.nan, math.nan]
+    for r in range(int(bisections)):
+        live = [a for a in levels if math.isfinite(brackets[a][0])]
+        if not live:
+            break
+        pts = [{"xi": math.sqrt(brackets[a][0] * brackets[a][1]), key: a} for a in live]
+        more = with_flag(sweep_table(run, pts, executor, **sweep_kw), "stable")
+        more["round"] = r + 1
+        for p, st in zip(pts, more["stable"], strict=True):
+            brackets[p[key]][1 if st else 0] = p["xi"]
+        table = pd.concat([table, more], ignore_index=True)
+    return table, brackets
+
+
 def lag_study(
     lags: Sequence[float] = (0.0, 2.5e-3, 5e-3, 10e-3, 20e-3, 50e-3),
     *,
@@ -160,32 +158,10 @@ def lag_study(
         ``stable``, ``round``) and ``info["bounds"]``: per lag, the bracket
         (largest unstable, smallest stable ξ) [s] and the linear prediction.
     """
-    import pandas as pd
-
-    lo0, hi0 = (float(x) for x in xi_bracket)
-    if not 0 < lo0 < hi0:
-        raise InputError(f"xi_bracket must be 0 < min < max [s], got {xi_bracket!r}", "xi_bracket")
     lag_list = [float(x) for x in lags]
     run = functools.partial(lag_run, duration=float(duration))
     kw: dict[str, Any] = dict(max_workers=max_workers, progress=progress, seed=None)
-    first = [{"xi": x, "actuator_lag": a} for a in lag_list for x in (lo0, hi0)]
-    table = with_flag(sweep_table(run, first, executor, **kw), "stable")
-    table["round"] = 0
-    brackets: dict[float, list[float]] = {}
-    for a in lag_list:
-        t = table[table["actuator_lag"] == a].set_index("xi")["stable"]
-        ok = (not bool(t[lo0])) and bool(t[hi0])
-        brackets[a] = [lo0, hi0] if ok else [math.nan, math.nan]
-    for r in range(int(bisections)):
-        live = [a for a in lag_list if math.isfinite(brackets[a][0])]
-        if not live:
-            break
-        pts = [{"xi": math.sqrt(brackets[a][0] * brackets[a][1]), "actuator_lag": a} for a in live]
-        more = with_flag(sweep_table(run, pts, executor, **kw), "stable")
-        more["round"] = r + 1
-        for p, st in zip(pts, more["stable"], strict=True):
-            brackets[p["actuator_lag"]][1 if st else 0] = p["xi"]
-        table = pd.concat([table, more], ignore_index=True)
+    table, brackets = bisect_xi(run, "actuator_lag", lag_list, xi_bracket, bisections, executor, kw)
     mu_max = circle_mu_range()[1]
     bounds = {
         f"{a:g}": {
