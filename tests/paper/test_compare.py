@@ -58,8 +58,52 @@ def test_path_metrics_of_known_paths():
     assert m["path_length_error"] == pytest.approx(-2 * np.pi * 5e-3, abs=1e-6)
 
 
+def test_the_feasible_limit_is_above_the_holding_torque_and_the_infeasible_one_below(arm, conds):
+    """g₁(q) + F_c,1 at the top of the climb, from the model here: 38.57 + 7.17 = 45.74 N m (measured)."""
+    traj, q = compare.reference(arm)
+    hold = -np.inf
+    for t in np.linspace(0.0, traj.period, 600, endpoint=False):
+        for _ in range(30):
+            dy = traj.position(t) - arm.task_position(q)
+            if np.linalg.norm(dy) < 1e-13:
+                break
+            q = q + np.linalg.solve(arm.task_jacobian(q), dy)
+        g1 = arm.gravity_torque(q)[0]
+        rising = np.linalg.solve(arm.task_jacobian(q), traj.velocity(t))[0] * g1 > 0
+        if rising:
+            hold = max(hold, g1 + arm.coulomb_friction[0])
+    assert hold == pytest.approx(45.74, abs=0.01)
+    feasible, infeasible = conds["torque_limit"], conds["torque_limit_infeasible"]
+    assert feasible.torque_limits[0] > hold > infeasible.torque_limits[0]
+    assert feasible.torque_limits[1] == infeasible.torque_limits[1] == 15.0
+    # the margin the condition states (0.06 N m) is the one computed here
+    assert feasible.holding_margin == pytest.approx(feasible.torque_limits[0] - hold, abs=1e-3)
+    assert infeasible.holding_margin == pytest.approx(infeasible.torque_limits[0] - hold, abs=1e-3)
+    assert f"{feasible.holding_margin:.2f} N m above" in feasible.text
+    assert compare.holding_torque(arm)[0] == pytest.approx(hold, abs=1e-3)
+
+
+def test_the_retimed_trackers_cut_less_inside_than_the_fixed_clock_ones(arm, conds):
+    """The feasible limit (45.8 N m), 7 s runs (the climb is at about 2.8 s). Measured max |ρ − r0|:
+    computed torque 19.4 mm fixed, 2.7 mm re-timed; PID 13.3 mm fixed, 7.2 mm re-timed. The re-timed
+    ones pay in time (0.9 and 2.1 s behind the nominal clock at 7 s; the fixed ones 0.0)."""
+    rows = {
+        c: compare.run_one(conds["torque_limit"], c, duration=7.0, arm=arm).metrics
+        for c in ("computed_torque", "pid", "computed_torque_retimed", "pid_retimed")
+    }
+    for c in ("computed_torque", "pid"):
+        fixed, retimed = rows[c], rows[f"{c}_retimed"]
+        assert retimed["max_radial_mm"] < 0.6 * fixed["max_radial_mm"]
+        assert retimed["min_radial_mm"] > fixed["min_radial_mm"]
+        assert fixed["saturation_fraction"] > 0.2 and retimed["saturation_fraction"] > 0.2  # the limit binds
+        assert retimed["final_lag_s"] > 0.5 > abs(fixed["final_lag_s"])
+        assert 0 < retimed["laps"] < fixed["laps"]
+    assert rows["computed_torque"]["min_radial_mm"] < -10.0  # the fixed clock still cuts inside here
+
+
 def test_a_saturated_tracker_shrinks_the_circle_while_vfc_stays_on_it(arm, conds):
-    """Radial reduction (Sec. I): the shoulder limited to 45 N m, below the 46.4 N m a nominal lap needs.
+    """Radial reduction (Sec. I): the shoulder limited to 45 N m, below the 46.4 N m a nominal lap needs and
+    below the 45.74 N m that holding it on the climb needs (``torque_limit_infeasible``).
 
     Measured over 7 s (the first part of the lap crosses the top of the circle, where the limit binds):
     computed torque mean radius −52.8 mm (146.4 mm inside at most), PID −41.3 mm (148.9 mm), both
@@ -67,7 +111,7 @@ def test_a_saturated_tracker_shrinks_the_circle_while_vfc_stays_on_it(arm, conds
     saturated 72 % of the samples too: it slows down instead (4.9 s behind the clock at 7 s; with dry
     friction the saturated shoulder stops on the climb, see the README).
     """
-    lim = conds["torque_limit"]
+    lim = conds["torque_limit_infeasible"]
     rows = {
         c: compare.run_one(lim, c, duration=7.0, arm=arm).metrics
         for c in ("computed_torque", "pid", "vfc_robust")
@@ -101,6 +145,9 @@ def test_the_cli_writes_the_table_findings_and_figures(tmp_path, capsys):
         assert (tmp_path / name).is_file(), name
     lines = (tmp_path / "compare.csv").read_text().splitlines()
     assert len(lines) == 1 + 2 * len(compare.CONTROLLERS)
+    header = lines[0].split(",")
+    assert {"laps", "saturation_fraction"} <= set(header)
+    assert {"pid_retimed", "computed_torque_retimed"} <= {line.split(",")[1] for line in lines[1:]}
 
 
 def test_the_push_is_a_torque_pulse_that_decelerates_the_tip(arm, conds):

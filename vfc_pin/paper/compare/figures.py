@@ -22,6 +22,8 @@ LABELS = {
     "vfc_passive": "passive VFC (Li-Horowitz)",
     "computed_torque": "computed torque",
     "pid": "PID (same M̄, ξ)",
+    "computed_torque_retimed": "computed torque, re-timed clock",
+    "pid_retimed": "PID, re-timed clock",
 }
 
 

@@ -42,7 +42,11 @@ def path_metrics(result: SimulationResult, trajectory: CircleTrajectory) -> dict
     - ``lap_time`` [s]: when φ has first advanced by 2π from its start
       (interpolated; NaN if the run ends before), 2π r0 / c0 = 12.57 s for the
       trajectory; ``path_length_error`` [m]: the length of the path traced in
-      that lap minus 2π r0 (NaN without a lap).
+      that lap minus 2π r0 (NaN without a lap);
+    - ``laps``: the angle the tip advanced about y_c over the whole run, in
+      turns (the trajectory makes duration / 12.57 s of them). Radial error
+      alone rewards a controller that stalls on the contour; laps say how far
+      it got.
 
     Returns:
         The metrics above as floats, in SI units.
@@ -76,6 +80,7 @@ def path_metrics(result: SimulationResult, trajectory: CircleTrajectory) -> dict
         "max_lag": float(np.max(lag)),
         "lap_time": lap_time,
         "path_length_error": length_err,
+        "laps": float(adv[-1] / (2.0 * math.pi)),
     }
 
 
@@ -97,7 +102,9 @@ def findings(table: pd.DataFrame, shrink: float = SHRINK, cut: float = CUT) -> l
             parts.append(
                 f"{c} mean radius {r['mean_radial_mm']:+.1f} mm, "
                 f"{max(0.0, -r['min_radial_mm']):.1f} mm inside at most, max |ρ − r0| "
-                f"{r['max_radial_mm']:.1f} mm, {r['final_lag_s']:.2f} s behind at the end"
+                f"{r['max_radial_mm']:.1f} mm, {r['laps']:.2f} laps, saturated "
+                f"{100 * r['saturation_fraction']:.0f} % of the time, "
+                f"{r['final_lag_s']:.2f} s behind at the end"
             )
         verdict = (
             f"radial reduction (mean radius < r0 − {1e3 * shrink:g} mm) for {', '.join(shrunk) or 'none'}; "

@@ -19,7 +19,16 @@ from ...exceptions import InputError
 from ...result import SimulationResult
 from ...robot import Robot, paper_arm
 from ..setup import simulate_paper
-from .conditions import CONTROLLERS, K_THETA, Condition, conditions, make_controller, reference
+from .conditions import (
+    CONTROLLERS,
+    K_THETA,
+    RETIME_E0,
+    Condition,
+    conditions,
+    holding_torque,
+    make_controller,
+    reference,
+)
 from .figures import errors_figure, paths_figure
 from .metrics import findings, path_metrics
 
@@ -47,7 +56,7 @@ class Comparison:
     Attributes:
         runs: every :class:`ComparisonRun`.
         table: condition, controller and the metrics of :func:`path_metrics`
-            in mm and s, plus ``saturation_fraction`` and ``diverged``.
+            in mm and s (``laps`` in turns), plus ``saturation_fraction`` and ``diverged``.
         findings: one sentence per condition, computed from the table.
         conditions: the :class:`Condition` objects by name.
         trajectory: the trackers' reference.
@@ -104,12 +113,14 @@ def run_one(
     res.info["label"] = f"{condition.name}/{controller}"
     m = path_metrics(res, traj)
     row: dict[str, Any] = {"condition": condition.name, "controller": controller}
-    for k in ("max_radial", "rms_radial", "mean_radial", "min_radial", "path_length_error"):
+    for k in ("max_radial", "rms_radial", "mean_radial", "min_radial"):
         row[f"{k}_mm"] = 1e3 * m[k]
+    row["saturation_fraction"] = float(np.mean(np.any(res.saturated(), axis=1)))
+    row["laps"] = m["laps"]
+    row["path_length_error_mm"] = 1e3 * m["path_length_error"]
     row["lap_time_s"] = m["lap_time"]
     row["final_lag_s"] = m["final_lag"]
     row["max_lag_s"] = m["max_lag"]
-    row["saturation_fraction"] = float(np.mean(np.any(res.saturated(), axis=1)))
     row["diverged"] = bool(res.diverged)
     return ComparisonRun(condition.name, controller, res, row)
 
@@ -129,7 +140,7 @@ def compare_study(
         out: folder for ``compare.csv``, ``compare.md``, ``compare.json``,
             ``compare_paths.png`` and ``compare_errors.png`` (None: write nothing).
         duration: simulated time per run [s].
-        conditions_: names among :func:`conditions` (default: all five).
+        conditions_: names among :func:`conditions` (default: all six).
         controllers: names among :data:`CONTROLLERS`.
         figure: draw the PNGs.
         progress: a progress bar over the runs (None: when stderr is a terminal).
@@ -178,6 +189,11 @@ def write_outputs(comp: Comparison, out: Path, figure: bool = True) -> list[Path
         "conditions": {n: c.text for n, c in comp.conditions.items()},
         "trajectory": repr(comp.trajectory),
         "K_theta": K_THETA,
+        "retime_e0": RETIME_E0,
+        "holding_torque": holding_torque()[0],
+        "holding_margin": {
+            n: c.holding_margin for n, c in comp.conditions.items() if c.holding_margin is not None
+        },
     }
     paths[2].write_text(json.dumps(info, indent=2) + "\n")
     if figure:
@@ -198,7 +214,10 @@ def register_cli(sub: Any) -> None:
     )
     p.add_argument("--duration", type=float, default=DURATION, help="simulated time per run [s]")
     p.add_argument(
-        "--conditions", nargs="+", default=None, help="among nominal torque_limit payload push all"
+        "--conditions",
+        nargs="+",
+        default=None,
+        help="among nominal torque_limit torque_limit_infeasible payload push all",
     )
     p.add_argument("--no-figure", action="store_true", help="skip the PNGs")
     p.add_argument("--claims", action="store_true", help="also run the claims studies (vfc_pin.paper.claims)")
