@@ -10,9 +10,16 @@
   (``simulate(..., actuator_lag=T_a)``) and the smallest stable ξ as the lag
   grows (Sec. V-D: unmodelled actuator dynamics limit how small ξ can be),
   beside the prediction of the sampled fast loop, :func:`fast_mode_xi_min`.
+- :func:`velocity_roa_study`: the region of attraction over initial
+  *velocity* errors e_r(0) (Proposition 1 is stated in (q, e_r); the map of
+  :func:`roa_study` starts at rest): the fraction captured per ξ and |e_r(0)|
+  (``roa_velocity.csv``).
+- :func:`noise_study`: encoder noise and the smallest stable ξ as it grows
+  (Sec. V-D: measurement noise limits how small ξ can be; ``noise_xi.csv``).
 
-One module per claim (:mod:`.roa`, :mod:`.eta`, :mod:`.lag`); :func:`claims_studies`
-runs the three with their defaults (``vfc-pin compare --claims``).
+One module per claim (:mod:`.roa`, :mod:`.eta`, :mod:`.lag`, :mod:`.velocity`,
+:mod:`.noise`); :func:`claims_studies` runs the five with their defaults
+(``vfc-pin compare --claims``).
 """
 
 from __future__ import annotations
@@ -23,36 +30,62 @@ from typing import Any
 
 from ..studies._shared import json_default, new_figure
 from .eta import EtaStudy, eta_study, true_eta
-from .lag import LAG_JITTER, LAG_PLANT, circle_mu_range, fast_mode_xi_min, lag_run, lag_study
+from .lag import LAG_JITTER, LAG_PLANT, bisect_xi, circle_mu_range, fast_mode_xi_min, lag_run, lag_study
+from .noise import NOISE_BAND, NOISE_LEVELS, NOISE_SATURATION, noise_run, noise_study
 from .roa import ROA_BAND, ROA_DURATION, ROA_LIMITS, ROA_SETTLE, ROA_XIS, roa_run, roa_study
+from .velocity import (
+    VELOCITY_DIRECTIONS,
+    VELOCITY_DURATION,
+    VELOCITY_SPEEDS,
+    velocity_roa_study,
+    velocity_run,
+)
 
 __all__ = [
     "EtaStudy",
     "LAG_JITTER",
     "LAG_PLANT",
+    "NOISE_BAND",
+    "NOISE_LEVELS",
+    "NOISE_SATURATION",
     "ROA_BAND",
     "ROA_DURATION",
     "ROA_LIMITS",
     "ROA_SETTLE",
     "ROA_XIS",
+    "VELOCITY_DIRECTIONS",
+    "VELOCITY_DURATION",
+    "VELOCITY_SPEEDS",
+    "bisect_xi",
     "circle_mu_range",
     "claims_studies",
     "eta_study",
     "fast_mode_xi_min",
     "lag_run",
     "lag_study",
+    "noise_run",
+    "noise_study",
     "roa_run",
     "roa_study",
     "true_eta",
+    "velocity_roa_study",
+    "velocity_run",
 ]
 
 
 def claims_studies(out: str | Path, figure: bool = True, executor: Any = None) -> list[Path]:
-    """:func:`roa_study`, :func:`eta_study` and :func:`lag_study` with their defaults, written to ``out``."""
+    """The five claims studies with their defaults, written to ``out``.
+
+    :func:`roa_study`, :func:`lag_study`, :func:`velocity_roa_study`
+    (``roa_velocity.csv``), :func:`noise_study` (``noise_xi.csv``) and
+    :func:`eta_study`, each with a CSV, a JSON and a PNG.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = list(roa_study(out=out, figure=figure, executor=executor).paths)
     paths += lag_study(out=out, figure=figure, executor=executor).paths
+    paths += velocity_roa_study(out=out, figure=figure, executor=executor).paths
+    paths += noise_study(out=out, figure=figure, executor=executor).paths
     e = eta_study()
     info = {
         "xi": e.xi,
