@@ -442,6 +442,13 @@ def circle_3d(center: Any, radius: float, normal: Any = (0.0, 0.0, 1.0), **kw: A
     analytic derivatives; ``reverse=True`` for clockwise. With the default
     k0, ε the sphere attracts near the curve at k0 (2r)²/ε [1/s] (as (28)) and
     the plane at k0/ε = 20 1/s. A :class:`Circle3D` (ν, Dν in scalar arithmetic).
+
+    ν is only piecewise smooth: |f1| and |f2| (in the speed c0 exp(−μ(|f1| + |f2|))
+    and in the gains k_i = k0 / (|f_i| ‖∇f_i‖ + ε)) have a kink wherever f1 = 0
+    or f2 = 0, i.e. on the *whole* sphere and on the *whole* plane, not only on
+    the curve where they meet. Dν jumps when y crosses either surface (there
+    Dν uses sign(0) = 0, the mean of the one-sided values), so β = Dϑ·q̇ does
+    too, and finite differences agree with Dν only away from both surfaces.
     """
     return Circle3D(center, radius, normal, **kw)
 

@@ -422,7 +422,9 @@ class ToolAxis(OrientationField):
     (y -> (3, 3), Dn[i, j] = ∂n_i/∂y_j) and ``direction_hessian`` (y -> (3, 3, 3),
     H[i, j, k] = ∂²n_i/∂y_j∂y_k); otherwise they are central differences of your
     function with the steps of :class:`~vfc_pin.fields.ImplicitCurve2D` (for a
-    smooth direction, ϑ and β then agree with the exact ones to ~1e-10 relative).
+    smooth direction, mapped to the joints of UR5 or Panda, ϑ then agrees with
+    the exact one to ~2e-11 relative and β to ~2.5e-9 relative at worst, ~6e-11
+    typically: the second differences lose more digits).
 
     Args:
         axis: a, the tool axis in the tool (end-effector) frame, (3,), non-zero.
