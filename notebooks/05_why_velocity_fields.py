@@ -24,8 +24,9 @@
 # backward-difference velocities), and checks three claims that the experiment of Sec. VI does not cover:
 #
 # 1. the comparison: VFC (exact (4), robust (11)–(12), and the passive VFC of Li and Horowitz) against
-#    computed torque and a PID that follow a timed y_d(t) around the same circle at the same speed c0, under a
-#    torque limit, a payload and a push;
+#    computed torque and a PID that follow a timed y_d(t) around the same circle at the same speed c0, on a
+#    fixed clock and on a clock re-timed from the state (the baseline a fair comparison needs), under a
+#    torque limit the arm can climb and one it cannot, a payload and a push;
 # 2. the region of attraction against ξ, with and without tight torque limits (Remark 10, Sec. V-C);
 # 3. the observation error e_η = η − η̄ against the rate the boundary layer (22) certifies;
 # 4. an actuator lag in the plant, and the smallest ξ that stays stable (Sec. V-D);
@@ -70,11 +71,25 @@ R0_MM = 1e3 * paper.CIRCLE["radius"]
 # (11)–(12) with ϑ_t and the same M̄, K_r, ξ (a PID with acceleration feed-forward, no model of g or C). K_ϑ =
 # 4 k0* r0²/ε = 3.2 s⁻¹ is the field's own pull back onto the circle near it, so both kinds correct a radial
 # error alike: the only difference is the clock.
+#
+# A reviewer would ask for one more baseline: the same trackers whose clock waits for the arm. With
+# `retime=e₀` the reference is y_d(s) and s runs at ṡ = 1/(1 + (|e_y|/e₀)²) (e₀ = 5 mm, `compare.RETIME_E0`;
+# `vfc.control.retimed_reference` gives y_d(s(t)) with its exact rates): the nominal rate on the reference,
+# half of it 5 mm behind. These are `computed_torque_retimed` and `pid_retimed`.
+#
+# The torque limit must be one the arm can meet while staying on the circle. Holding the shoulder on the climb
+# needs its gravity torque plus its dry friction, g₁ + F_c, up to 45.74 N m (`compare.holding_torque`, from
+# the model). `torque_limit` allows 45.8 N m: above that, but below the ≈ 46.4 N m a lap at c0 needs, so the
+# arm can climb, only slower than c0. The former 45 N m case is kept as `torque_limit_infeasible`: there a
+# controller that stays on the circle *must* stall, and radial error alone would reward it. So the laps done
+# and the fraction of samples saturated stand beside the radial errors.
 
 # %%
 traj, q0 = compare.reference(arm)
 print(traj, "\nstart q(0) =", np.rad2deg(q0).round(2), "deg, y(0) =", arm.task_position(q0).round(4), "m")
 print(f"K_theta = {compare.K_THETA:g} 1/s; one lap at c0 takes {traj.period:.3f} s")
+hold, q_hold = compare.holding_torque(arm)
+print(f"holding torque on the climb g1 + Fc = {hold:.2f} N m, at q = {np.rad2deg(q_hold).round(1)} deg")
 conds = compare.conditions(arm)
 display(pd.DataFrame({n: [c.text] for n, c in conds.items()}, index=["condition"]).T)
 
@@ -83,7 +98,8 @@ display(pd.DataFrame({n: [c.text] for n, c in conds.items()}, index=["condition"
 #
 # Every controller under every condition, 14 s each (a lap is 12.6 s). The metrics: the radial error ρ − r0 (ρ
 # = distance of the tip to the centre; its mean is the mean radius minus r0, negative for radial reduction),
-# the time lag behind the nominal clock, the first lap's time and its path-length error.
+# the fraction of samples saturated, the laps done (the angle travelled about the centre, in turns; 14 s at c0
+# are 1.11 laps), the time lag behind the nominal clock, the first lap's time and its path-length error.
 
 # %%
 comp = compare.compare_study(duration=14.0, progress=False)
@@ -96,50 +112,73 @@ for line in comp.findings:
 
 # %% [markdown]
 # **Conclusion (nominal).** Without a disturbance nothing shrinks: every mean radius is within 2 mm of r0. The
-# trackers keep the clock (within 0.1 s); the VFC runs fall a little behind it from the start (the field's
-# speed is c0 only on the circle), and nothing pulls them back to a schedule they do not have.
+# fixed-clock trackers keep the clock (within 0.1 s); the VFC runs fall a little behind it from the start (the
+# field's speed is c0 only on the circle), and nothing pulls them back to a schedule they do not have. The
+# re-timed PID falls behind most (more than 2 s at 14 s): its residual tracking error of a few mm, which the
+# integral never quite removes on this plant, slows its clock all the time.
 
 # %%
 nom = table.loc["nominal"]
 assert (nom["mean_radial_mm"] > -2.0).all() and (nom["max_radial_mm"] < 10.0).all()
 assert (nom.loc[["computed_torque", "pid"], "final_lag_s"].abs() < 0.1).all()
 assert (nom.loc[["vfc_exact", "vfc_robust", "vfc_passive"], "final_lag_s"] > 0.1).all()
-print(nom[["mean_radial_mm", "max_radial_mm", "final_lag_s"]])
+assert (
+    nom.loc["pid_retimed", "final_lag_s"] > 2.0
+    and nom.loc["pid_retimed", "final_lag_s"] == nom["final_lag_s"].max()
+)
+print(nom[["mean_radial_mm", "max_radial_mm", "laps", "final_lag_s"]])
 
 # %% [markdown]
-# **Conclusion (torque limit).** With the shoulder limited to 45 N m, below the ≈ 46.4 N m that a lap at c0
-# needs near the top of the circle, both trackers fall behind there and then catch up across the circle: their
-# mean radii drop more than 10 mm below r0 and they cut up to about 150 mm inside, yet they end on time. The
-# VFCs stay on the contour and pay in time: on the climb the shoulder's gravity torque reaches 38.3 N m, which
-# with its dry friction (7.17 N m) is more than the 45 N m allow, so each VFC stops there, stuck, and stays
-# (seconds behind, saturated most of the time). The robust VFC stops within 15 mm outside the circle, never
-# inside it; the exact and the passive VFC a few mm inside (without an integral, their saturated shoulder
-# leaves the elbow's computed torque wrong).
+# **Conclusion (torque limit, feasible).** At 45.8 N m the arm can climb, slowly. The fixed-clock trackers
+# fall behind on the climb and catch up across the circle: computed torque comes 19 mm inside it, the PID 13
+# mm, both on time. The VFCs stay within 10 mm (exact 5.0 mm, robust 9.2 mm) and pay in time: 0.6–1.4 s behind
+# at 14 s. The re-timed trackers do as well or better than the VFCs on the contour (computed torque 2.7 mm,
+# PID 7.2 mm) and pay in time the same way. So the radial reduction comes from the fixed clock, not from
+# tracking as such: a tracker whose clock waits for the arm does not cut inside.
 
 # %%
 lim = table.loc["torque_limit"]
+assert conds["torque_limit"].torque_limits[0] > hold  # feasible: the arm can climb
 for c in ("computed_torque", "pid"):
-    assert lim.loc[c, "mean_radial_mm"] < -10.0 and lim.loc[c, "min_radial_mm"] < -80.0
-    assert lim.loc[c, "final_lag_s"] < 2.0 and lim.loc[c, "saturation_fraction"] > 0.3
-v = lim.loc["vfc_robust"]
-assert v["max_radial_mm"] < 15.0 and v["min_radial_mm"] > -2.0 and v["final_lag_s"] > 3.0
-assert v["saturation_fraction"] > 0.3
-assert (lim.loc[["vfc_exact", "vfc_passive"], "mean_radial_mm"] < -2.0).all()
-assert (lim.loc[["vfc_exact", "vfc_passive"], "min_radial_mm"] > -10.0).all()
-assert lim.loc[["vfc_exact", "vfc_robust", "vfc_passive"], "lap_time_s"].isna().all()  # stuck on the climb
-print(lim[["mean_radial_mm", "min_radial_mm", "max_radial_mm", "final_lag_s", "saturation_fraction"]])
+    assert lim.loc[c, "min_radial_mm"] < -10.0 and abs(lim.loc[c, "final_lag_s"]) < 0.1
+    assert lim.loc[f"{c}_retimed", "max_radial_mm"] < 0.6 * lim.loc[c, "max_radial_mm"]
+    assert lim.loc[f"{c}_retimed", "final_lag_s"] > 0.5
+assert (lim.loc[["vfc_exact", "vfc_robust", "vfc_passive"], "max_radial_mm"] < 10.0).all()
+assert lim.loc["computed_torque_retimed", "max_radial_mm"] < lim.loc["vfc_exact", "max_radial_mm"]
+assert lim.loc["pid_retimed", "max_radial_mm"] < lim.loc["vfc_robust", "max_radial_mm"]
+assert (lim["saturation_fraction"] > 0.1).all()  # the limit binds for every controller
+print(lim[["max_radial_mm", "min_radial_mm", "saturation_fraction", "laps", "final_lag_s"]])
 
 # %% [markdown]
-# **Conclusion (payload).** A 0.5 kg payload that the model does not know is no question of timing: the three
-# exact-model controllers (computed torque, the exact and the passive VFC) have no integral action, their
-# elbow stiffness (M₂₂K_r ≈ 0.7 N m per rad/s for the first two) cannot hold the extra ≈ 2 N m, and all three
-# lose the circle by more than 100 mm. The two robust controllers (observer/PID, same M̄ and ξ) stay within
-# 10 mm; no path shrinks.
+# **Conclusion (torque limit, infeasible).** At 45 N m, below the holding torque, every controller that stays
+# on the circle stalls on the climb: the three VFCs and the two re-timed trackers alike, saturated more than
+# 80 % of the samples, under 0.2 laps done. Their small radial errors there are those of an arm standing
+# still. The fixed-clock trackers keep going by cutting across the circle (about 150 mm inside) and finish
+# their laps on time. Neither is "better": one keeps the path, the other the schedule, and only a feasible
+# limit lets a controller keep the path and move.
+
+# %%
+inf = table.loc["torque_limit_infeasible"]
+assert conds["torque_limit_infeasible"].torque_limits[0] < hold
+stall = ["vfc_exact", "vfc_robust", "vfc_passive", "computed_torque_retimed", "pid_retimed"]
+assert (inf.loc[stall, "laps"] < 0.2).all() and (inf.loc[stall, "saturation_fraction"] > 0.8).all()
+assert (inf.loc[stall, "max_radial_mm"] < 15.0).all()
+for c in ("computed_torque", "pid"):
+    assert inf.loc[c, "min_radial_mm"] < -100.0 and inf.loc[c, "laps"] > 1.0
+print(inf[["max_radial_mm", "min_radial_mm", "saturation_fraction", "laps", "final_lag_s"]])
+
+# %% [markdown]
+# **Conclusion (payload).** A 0.5 kg payload that the model does not know is no question of timing: the four
+# exact-model controllers (computed torque on either clock, the exact and the passive VFC) have no integral
+# action, their elbow stiffness (M₂₂K_r ≈ 0.7 N m per rad/s) cannot hold the extra ≈ 2 N m, and all four
+# lose the circle by more than 100 mm. The three robust controllers (observer/PID, same M̄ and ξ, on either
+# clock) stay within 10 mm; no path shrinks.
 
 # %%
 pay = table.loc["payload"]
-assert (pay.loc[["computed_torque", "vfc_exact", "vfc_passive"], "max_radial_mm"] > 100.0).all()
-assert (pay.loc[["pid", "vfc_robust"], "max_radial_mm"] < 10.0).all()
+exact_model = ["computed_torque", "computed_torque_retimed", "vfc_exact", "vfc_passive"]
+assert (pay.loc[exact_model, "max_radial_mm"] > 100.0).all()
+assert (pay.loc[["pid", "pid_retimed", "vfc_robust"], "max_radial_mm"] < 10.0).all()
 assert not (pay["mean_radial_mm"] < -2.0).any()
 print(pay[["mean_radial_mm", "min_radial_mm", "max_radial_mm", "final_lag_s"]])
 
@@ -150,7 +189,9 @@ print(pay[["mean_radial_mm", "min_radial_mm", "max_radial_mm", "final_lag_s"]])
 # comes inside, and it keeps the lost time (seconds). The passive VFC does not come inside either, but the
 # push has given the arm energy, which its passive law keeps: it then runs *faster* than the field, and its
 # lap takes under 10 s instead of 12.8. The robust pair reject the push almost entirely (their integral acts
-# within ξ = 25 ms): within 10 mm, no radial reduction either way.
+# within ξ = 25 ms): within 10 mm, no radial reduction either way, and so does the re-timed PID. The re-timed
+# computed torque does not cut inside (5 mm at most) but, like the exact VFC, is thrown outward (about 106
+# mm): what keeps a path under a push here is the integral action, not the kind of reference.
 
 # %%
 push = table.loc["push"]
@@ -160,15 +201,18 @@ assert (
 )
 assert push.loc["vfc_exact", "min_radial_mm"] > -2.0 and push.loc["vfc_exact", "final_lag_s"] > 3.0
 assert push.loc["vfc_passive", "min_radial_mm"] > -2.0 and push.loc["vfc_passive", "lap_time_s"] < 10.0
-assert (push.loc[["pid", "vfc_robust"], "max_radial_mm"] < 10.0).all()
+assert (push.loc[["pid", "pid_retimed", "vfc_robust"], "max_radial_mm"] < 10.0).all()
+ctr = push.loc["computed_torque_retimed"]
+assert ctr["min_radial_mm"] > -10.0 and ctr["max_radial_mm"] > 50.0
 print(push[["mean_radial_mm", "min_radial_mm", "max_radial_mm", "lap_time_s", "final_lag_s"]])
 
 # %% [markdown]
 # **Conclusion (all three).** Limit, payload and push together are too much for every controller, VFC
 # included. The PID keeps its clock (its lap takes the nominal 12.57 s) by cutting across: more than 100 mm
 # inside the circle. The robust VFC never comes inside, but it is knocked more than 100 mm outside and has not
-# completed its lap in 14 s. The three exact-model controllers lose the circle altogether. Velocity fields buy
-# contour fidelity under saturation, not immunity.
+# completed its lap in 14 s; the re-timed PID behaves the same way (stalled, knocked out, never more than 10
+# mm inside). The exact-model controllers lose the circle altogether. Neither velocity fields nor a re-timed
+# clock buy immunity.
 
 # %%
 every = table.loc["all"]
@@ -176,7 +220,37 @@ assert every.loc["pid", "min_radial_mm"] < -100.0 and abs(every.loc["pid", "lap_
 v = every.loc["vfc_robust"]
 assert v["min_radial_mm"] > -5.0 and v["max_radial_mm"] > 100.0 and math.isnan(v["lap_time_s"])
 assert (every.loc[["computed_torque", "vfc_exact", "vfc_passive"], "max_radial_mm"] > 100.0).all()
+pr = every.loc["pid_retimed"]
+assert pr["min_radial_mm"] > -10.0 and pr["max_radial_mm"] > 100.0 and pr["laps"] < 0.5
 print(every[["mean_radial_mm", "min_radial_mm", "max_radial_mm", "lap_time_s", "final_lag_s"]])
+
+# %% [markdown]
+# **Conclusion (what VFC buys over a re-timed tracker).** Against a *fixed-clock* tracker, VFC's radial
+# argument holds where a limit binds but can be met (19 and 13 mm inside for computed torque and the PID,
+# within 10 mm for the VFCs). Against a tracker whose clock waits for the arm, it does not: on this arm and
+# these gains the re-timed trackers stay as close to the circle (2.7 and 7.2 mm against 5.0 and 9.2 mm), stall
+# alike where the limit cannot be met, and behave like their VFC counterparts under a payload and a push (what
+# matters there is the integral action). What VFC still buys is a design with no time in it: no trajectory to
+# time, no clock law or e₀ to tune, and a speed set by the field on the contour, so it keeps closer to c0 than
+# the re-timed PID, whose residual error slows its clock even on the nominal plant (1.05 against 0.90 laps in
+# 14 s). What it does not buy: a smaller radial error than a well re-timed tracker, motion under an infeasible
+# limit, or robustness that the inner loop's integral does not give.
+
+# %%
+for cond in ("torque_limit", "payload", "push"):
+    t = table.loc[cond]
+    assert t.loc["pid_retimed", "max_radial_mm"] < t.loc["vfc_robust", "max_radial_mm"] + 1.0, cond
+assert (
+    table.loc[("torque_limit", "computed_torque_retimed"), "max_radial_mm"]
+    < lim.loc["vfc_exact", "max_radial_mm"]
+)
+assert nom.loc["vfc_robust", "laps"] > nom.loc["pid_retimed", "laps"] + 0.1
+assert (inf.loc[stall, "laps"] < 0.2).all()
+print(
+    table.xs("pid_retimed", level="controller")[["max_radial_mm", "laps"]].join(
+        table.xs("vfc_robust", level="controller")[["max_radial_mm", "laps"]], rsuffix="_vfc_robust"
+    )
+)
 
 # %% [markdown]
 # ## 3. The region of attraction against ξ

@@ -84,6 +84,7 @@ def test_every_page_is_built(built):
         "paper",
         "examples",
         "paper-to-code",
+        "claims",
         "design",
         "developer-notes",
         "changelog",

@@ -18,11 +18,11 @@ import numpy as np
 
 from ..._checks import positive_scalar
 from ...robot import paper_arm
-from ...sweep import save_table
 from ..compare import reference
 from ..setup import SAMPLE_TIME, robust_controller, simulate_paper
-from ..studies._shared import StudyResult, new_figure, values, write_files
+from ..studies._shared import StudyResult, new_figure, values
 from .lag import bisect_xi, circle_mu_range, fast_mode_xi_min
+from .velocity import write_with_summary
 
 #: the noise levels σ of the study [rad] (the paper's encoders step by 6.1e-6 and 9.6e-6 rad)
 NOISE_LEVELS = (0.0, 1e-4, 3e-4, 1e-3)
@@ -135,7 +135,6 @@ def noise_study(
         ax.legend(fontsize=8)
         fig.savefig(png, dpi=110)
 
-    paths = write_files("noise_xi", table, info, out, draw, figure)
-    if out is not None:
-        paths = save_table(summary, Path(out) / "noise_xi") + paths
-    return StudyResult("noise_xi", table, info, paths)
+    result = StudyResult("noise_xi", table, info)
+    write_with_summary(result, summary, out, draw, figure)
+    return result

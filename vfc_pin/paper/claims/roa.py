@@ -16,6 +16,7 @@ import numpy as np
 from ..._checks import positive_scalar
 from ...control import InverseDynamicsVFC
 from ...exceptions import InputError
+from ...result import SimulationResult
 from ...robot import paper_arm
 from ..setup import KR, SAMPLE_TIME, circle, joint_field, robust_controller, simulate_paper
 from ..studies._shared import StudyResult, sweep_table, with_flag, write_files
@@ -65,9 +66,17 @@ def roa_run(
         )
     else:
         ctrl = robust_controller(arm, float(xi), torque_limits=lim)
-    r = simulate_paper(arm, ctrl, q, duration=T, torque_limits=lim)
+    return capture(simulate_paper(arm, ctrl, q, duration=T, torque_limits=lim), T, band)
+
+
+def capture(r: SimulationResult, duration: float, band: float) -> dict[str, Any]:
+    """Whether a run of ``duration`` [s] is captured: not diverged, and within ``band`` [m] over its last 2 s.
+
+    Returns:
+        ``captured``, ``final_distance`` [m], ``max_late_distance`` [m] (over the last 2 s), ``diverged``.
+    """
     last = r.distance[r.t >= r.t[-1] - ROA_SETTLE]
-    captured = (not r.diverged) and r.t[-1] >= T - 1e-9 and bool(np.all(last <= band))
+    captured = (not r.diverged) and r.t[-1] >= duration - 1e-9 and bool(np.all(last <= band))
     return {
         "captured": captured,
         "final_distance": float(r.distance[-1]),

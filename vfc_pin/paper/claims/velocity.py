@@ -23,7 +23,7 @@ from ...robot import paper_arm
 from ...sweep import save_table
 from ..setup import Q0_DEG, joint_field, robust_controller, simulate_paper
 from ..studies._shared import StudyResult, new_figure, sweep_table, values, with_flag, write_files
-from .roa import ROA_BAND, ROA_LIMITS, ROA_SETTLE, ROA_XIS
+from .roa import ROA_BAND, ROA_LIMITS, ROA_XIS, capture
 
 #: the sizes |e_r(0)| of the initial joint-velocity error [rad/s]
 VELOCITY_SPEEDS = (0.0, 2.0, 5.0, 10.0, 20.0)
@@ -66,15 +66,17 @@ def velocity_run(
     q0 = np.deg2rad(Q0_DEG)
     v0 = joint_field(arm).velocity(q0) - s * np.array([math.cos(a), math.sin(a)])
     ctrl = robust_controller(arm, float(xi), torque_limits=lim)
-    r = simulate_paper(arm, ctrl, q0, v0=v0, duration=T, torque_limits=lim)
-    last = r.distance[r.t >= r.t[-1] - ROA_SETTLE]
-    captured = (not r.diverged) and r.t[-1] >= T - 1e-9 and bool(np.all(last <= band))
-    return {
-        "captured": captured,
-        "final_distance": float(r.distance[-1]),
-        "max_late_distance": float(np.max(last)),
-        "diverged": bool(r.diverged),
-    }
+    return capture(simulate_paper(arm, ctrl, q0, v0=v0, duration=T, torque_limits=lim), T, band)
+
+
+def write_with_summary(
+    result: StudyResult, summary: Any, out: str | Path | None, draw: Any, figure: bool
+) -> None:
+    """Write a study's CSV, JSON and PNG, and before them its summary table as ``<name>.csv``."""
+    paths = write_files(result.name, result.table, result.info, out, draw, figure)
+    if out is not None:
+        paths = save_table(summary, Path(out) / result.name) + paths
+    result.paths = paths
 
 
 def velocity_roa_study(
@@ -139,7 +141,6 @@ def velocity_roa_study(
         ax.legend(fontsize=8)
         fig.savefig(png, dpi=110)
 
-    paths = write_files("roa_velocity", table, info, out, draw, figure)
-    if out is not None:
-        paths = save_table(summary, Path(out) / "roa_velocity") + paths
-    return StudyResult("roa_velocity", table, info, paths)
+    result = StudyResult("roa_velocity", table, info)
+    write_with_summary(result, summary, out, draw, figure)
+    return result
