@@ -101,7 +101,7 @@ def test_captured_fraction_does_not_grow_with_the_initial_speed_error():
 def test_the_smallest_stable_xi_grows_with_the_encoder_noise():
     """Sec. V-D: position noise σ reaches the command as ≈ M̄(1/ξ)√2σ/T_s. Three bisections on 3 s runs
     measured the brackets σ = 1e-4 rad -> (2.66, 4.34) ms, σ = 1e-3 rad -> (18.8, 30.7) ms (the full study:
-    ξ_min 2.49, 3.46, 7.29, 23.2 ms for σ = 0, 1e-4, 3e-4, 1e-3 rad)."""
+    ξ_min 2.39, 3.46, 7.00, 23.2 ms for σ = 0, 1e-4, 3e-4, 1e-3 rad)."""
     res = claims.noise_study(
         (1e-4, 1e-3), xi_bracket=(1e-3, 0.05), bisections=3, duration=3.0, executor="serial", progress=False
     )
