@@ -1,10 +1,12 @@
 """Velocity fields: joint-space ϑ(q) and task-space ν(y), one field per module."""
 
+from .avoid import AvoidField, LinkCapsule, avoid, link_capsules
 from .base import JointField, TaskField
 from .contour import Contour
 from .implicit_curve_2d import ImplicitCurve2D, ellipse
 from .implicit_curve_3d import Circle3D, ImplicitCurve3D, circle_3d, ellipse_3d
 from .joint_point_attractor import JointPointAttractor
+from .obstacles import Box, Capsule, Obstacle, Sphere
 from .orientation import FixedOrientation, OrientationField, ToolAxis
 from .paper_circle import PaperCircle
 from .pose import PoseField
@@ -13,6 +15,9 @@ from .task_point_attractor import TaskPointAttractor
 from .task_to_joint import TaskToJointField, task_to_joint
 
 __all__ = [
+    "AvoidField",
+    "Box",
+    "Capsule",
     "Circle3D",
     "Contour",
     "FixedOrientation",
@@ -20,16 +25,21 @@ __all__ = [
     "ImplicitCurve3D",
     "JointField",
     "JointPointAttractor",
+    "LinkCapsule",
+    "Obstacle",
     "OrientationField",
     "PaperCircle",
     "PoseField",
     "PoseToJointField",
+    "Sphere",
     "TaskField",
     "TaskPointAttractor",
     "TaskToJointField",
     "ToolAxis",
+    "avoid",
     "circle_3d",
     "ellipse",
     "ellipse_3d",
+    "link_capsules",
     "task_to_joint",
 ]

@@ -11,6 +11,7 @@ import pinocchio as pin
 from .._checks import FloatArray
 from .._identity import kinematic_hash
 from ..control.base import Controller
+from ..fields.avoid import AvoidField
 from ..fields.pose_to_joint import PoseToJointField
 from ..result import SimulationResult
 from ..robot import Robot
@@ -61,6 +62,11 @@ def assemble(
         theta = np.asarray(field.velocities(Q), dtype=float)
     else:
         theta = np.empty_like(V)
+    info: dict[str, Any] = {}
+    if isinstance(field, AvoidField) and field.obstacles and n:  # the smallest link-obstacle clearance [m]
+        clear = field.clearances(Q, np.arange(n, dtype=float) * Ts)
+        k = int(np.argmin(clear))
+        info.update(min_clearance=float(clear[k]), min_clearance_time=k * Ts)
     return SimulationResult(
         t=np.arange(n, dtype=float) * Ts,
         q=Q.copy(),
@@ -79,4 +85,5 @@ def assemble(
         robot_name=plant.name,
         orientation_error=orient,
         robot_hash=kinematic_hash(plant.model),
+        info=info,
     )

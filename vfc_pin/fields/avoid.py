@@ -1,0 +1,817 @@
+"""Keeping the whole arm clear of obstacles and inside its joint limits: :func:`avoid`.
+
+The law (docs page ``docs/obstacles.md``). Every constraint i (a sphere of a
+link's cover against an obstacle, or a joint against one of its limits) has a
+clearance h_i(q) ≥ 0 wanted, its gradient a_i = ∇h_i (nv,) and the barrier
+condition ḣ_i = a_i·ϑ ≥ −γ h_i of a control barrier function. The field is
+the wrapped ϑ₀ plus one closed-form push along each a_i::
+
+    x_i = −γ h_i − a_i·ϑ₀                    (how much ϑ₀ violates the condition)
+    λ_i = g(h_i) S(x_i) / (‖a_i‖² + μ²)       S(x) = (x + √(x² + ε²)) / 2 ≥ max(x, 0)
+    ϑ   = ϑ₀ + Σ_i λ_i a_i
+
+with g a C² gate: 1 for h ≤ D/2, 0 for h ≥ D (D the influence distance). So
+ϑ = ϑ₀ exactly (the same arrays) when every h_i ≥ D; ϑ is C¹ wherever the
+distances are C², and β = Dϑ·v is its exact derivative (:func:`avoid_correction`):
+with ḣ = a·v (+ ∂h/∂t for a moving obstacle), ȧ from the shape's Hessian and
+the point's J̇, and β₀ of the wrapped field,
+β = β₀ + Σ (λ̇_i a_i + λ_i ȧ_i).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import FloatArray, describe, flag, positive_scalar, real, rows, vector
+from .._checks import robot as check_robot
+from .._compiled import law
+from ..exceptions import InputError, JointNotFoundError
+from .base import JointField, TaskField, damped_level_into, finite_point, joint_velocity
+from .obstacles import NPARAM, Obstacle, check_obstacles, shape_distance
+from .pose import PoseField
+from .task_to_joint import task_to_joint
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class LinkCapsule:
+    """A capsule fixed to the body moved by ``joint``: the points within ``radius`` of the segment a–b.
+
+    Attributes:
+        joint: name of the joint whose body carries it.
+        a: first end (3,) [m], in that joint's frame.
+        b: second end (3,) [m], in that joint's frame (a = b: a sphere).
+        radius: [m], > 0.
+    """
+
+    joint: str
+    a: tuple[float, float, float]
+    b: tuple[float, float, float]
+    radius: float
+
+
+def link_capsules(robot: Robot, radius: Any = 0.05, joints: Sequence[str] | None = None) -> list[LinkCapsule]:
+    """Capsules along the kinematic chain: one per moving joint and child, of the given radius [m].
+
+    The body moved by joint j is the segment from j's origin to each child
+    joint's origin; a joint without a child reaches to the frame attached to
+    it farthest from its origin (the tool's frame). These are the default
+    ``links`` of :func:`avoid`; give your own :class:`LinkCapsule` list for a
+    closer fit.
+
+    Args:
+        robot: the Robot.
+        radius: [m] > 0, one for every capsule, or a dict joint name -> radius.
+        joints: the joints whose bodies to cover (default: every moving joint).
+
+    Raises:
+        JointNotFoundError: a name in ``joints`` is not a joint of the robot.
+    """
+    check_robot(robot)
+    model = robot.model
+    names = [model.names[j] for j in range(1, model.njoints)]
+    chosen = names if joints is None else list(joints)
+    for n in chosen:
+        if n not in names:
+            raise JointNotFoundError("joint", str(n), names, "links")
+    out: list[LinkCapsule] = []
+    for name in chosen:
+        j = model.getJointId(name)
+        r = radius.get(name, 0.05) if isinstance(radius, dict) else radius
+        r = positive_scalar(r, "link_radius", "m")
+        a = (0.0, 0.0, 0.0)
+        ends = [
+            tuple(model.jointPlacements[c].translation)
+            for c in range(1, model.njoints)
+            if model.parents[c] == j
+        ]
+        if not ends:
+            far = max(
+                (f.placement.translation for f in model.frames if f.parentJoint == j),
+                key=lambda t: float(np.linalg.norm(t)),
+                default=np.zeros(3),
+            )
+            ends = [tuple(far)]
+        out.extend(LinkCapsule(name, a, tuple(float(x) for x in b), r) for b in ends)  # type: ignore[arg-type]
+    return out
+
+
+def _check_links(robot: Robot, links: Any, radius: Any) -> list[LinkCapsule]:
+    if links is None:
+        return link_capsules(robot, radius)
+    if isinstance(links, (str, LinkCapsule)):
+        links = [links]
+    try:
+        items = list(links)
+    except TypeError:
+        raise InputError(
+            f"links must be None, joint names or LinkCapsule objects, got {describe(links)}", "links"
+        ) from None
+    if not items:
+        raise InputError("links is empty: give at least one joint name or LinkCapsule", "links")
+    if all(isinstance(x, str) for x in items):
+        return link_capsules(robot, radius, items)
+    out = []
+    names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
+    for i, c in enumerate(items):
+        if not isinstance(c, LinkCapsule):
+            raise InputError(
+                f"links[{i}] must be a joint name or a LinkCapsule (all of one kind), got {describe(c)}",
+                "links",
+            )
+        if c.joint not in names:
+            raise JointNotFoundError("joint", c.joint, names, "links")
+        a = vector(c.a, 3, f"links[{i}].a", "(3,) in the joint frame [m]")
+        b = vector(c.b, 3, f"links[{i}].b", "(3,) in the joint frame [m]")
+        r = positive_scalar(c.radius, f"links[{i}].radius", "m")
+        out.append(LinkCapsule(c.joint, tuple(a), tuple(b), r))  # type: ignore[arg-type]
+    return out
+
+
+def sphere_cover(a: FloatArray, b: FloatArray, radius: float) -> tuple[FloatArray, float]:
+    """Centres (n, 3) every Δ ≤ r along a–b, and the radius √(r² + (Δ/2)²) of spheres covering the capsule.
+
+    A point within r of the axis lies within Δ/2 (along the axis) of a centre,
+    hence within √(r² + (Δ/2)²) of it: the union of the spheres contains the
+    capsule (a conservative cover, at most 12 % wider).
+    """
+    L = float(np.linalg.norm(b - a))
+    n = max(1, math.ceil(L / radius - 1e-9)) if L > 0.0 else 0
+    if n == 0:
+        return a[None, :].copy(), radius
+    s = np.linspace(0.0, 1.0, n + 1)[:, None]
+    return a + s * (b - a), math.sqrt(radius**2 + (0.5 * L / n) ** 2)
+
+
+@law
+def gate(h: float, D: float) -> tuple[float, float]:
+    """(g(h), g'(h)): 1 for h ≤ D/2, 0 for h ≥ D, the quintic smoothstep (C²) between."""
+    s = 2.0 * (D - h) / D
+    if s <= 0.0:
+        return 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s), -30.0 * s * s * (1.0 - s) * (1.0 - s) * 2.0 / D
+
+
+@law
+def avoid_clearances(
+    Rs: FloatArray,
+    ts: FloatArray,
+    owner: Any,
+    local: FloatArray,
+    radii: FloatArray,
+    kinds: Any,
+    params: FloatArray,
+    margin: float,
+    tau: float,
+    P: FloatArray,
+    H: FloatArray,
+    HC: FloatArray,
+) -> float:
+    """Cover points, their clearances H and each obstacle's soft-min clearance HC; returns min HC.
+
+    P[k] = R_o local_k + t_o; H[k, j] = φ_j(P[k]) − r_k − margin [m];
+    HC[j] = −τ log Σ_k exp(−H[k, j]/τ) ≤ min_k H[k, j] (conservative by at
+    most τ log K). Rs (nb, 3, 3), ts (nb, 3): world placements of the bodies;
+    owner (K,) the body of each cover sphere, local (K, 3) its centre in the
+    body [m], radii (K,) its radius [m]; kinds (M,), params (M, NPARAM) the obstacles.
+    """
+    grad = np.empty(3)
+    hess = np.empty((3, 3))
+    K, M = P.shape[0], kinds.shape[0]
+    for k in range(K):
+        o = owner[k]
+        for i in range(3):
+            P[k, i] = (
+                ts[o, i] + Rs[o, i, 0] * local[k, 0] + Rs[o, i, 1] * local[k, 1] + Rs[o, i, 2] * local[k, 2]
+            )
+    lo = np.inf
+    for j in range(M):
+        m = np.inf
+        for k in range(K):
+            h = shape_distance(kinds[j], params[j], P[k], grad, hess) - radii[k] - margin
+            H[k, j] = h
+            m = min(m, h)
+        z = 0.0
+        for k in range(K):
+            z += np.exp(-(H[k, j] - m) / tau)
+        HC[j] = m - tau * np.log(z)
+        lo = min(lo, HC[j])
+    return lo
+
+
+@law
+def limit_clearances(
+    q: FloatArray, qi: Any, lo: FloatArray, hi: FloatArray, delta: float, HL: FloatArray
+) -> float:
+    """HL = (q_i − lo_i − δ, hi_i − q_i − δ) [rad] of the bounded joints, (2L,); returns min HL (or inf)."""
+    L = qi.shape[0]
+    m = np.inf
+    for i in range(L):
+        a = q[qi[i]] - lo[i] - delta
+        b = hi[i] - q[qi[i]] - delta
+        HL[i], HL[L + i] = a, b
+        m = min(m, a, b)
+    return m
+
+
+@law
+def _push(
+    a: FloatArray,
+    ad: FloatArray,
+    u: FloatArray,
+    ud: FloatArray,
+    h: float,
+    hd: float,
+    D: float,
+    gamma: float,
+    eps: float,
+    mu2: float,
+    kappa: float,
+    eps_t: float,
+    th0: FloatArray,
+    be0: FloatArray,
+    theta: FloatArray,
+    beta: FloatArray,
+) -> None:
+    """One constraint's push λu + (b/T) t added to ϑ and its exact rate to β (module docstring).
+
+    u = W a is the push direction in the metric W (u̇ its rate); λ = g S / n²,
+    n² = a·u + μ²; t = ϑ₀ − (a·ϑ₀/n²) u is ϑ₀'s part along the boundary,
+    T = √(‖t‖² + ε_t²) and b = κ g S / n: the speed taken out along u is given
+    back along t (κ = 0: none).
+    """
+    G, Gp = gate(h, D)
+    if G == 0.0:
+        return
+    n = a.shape[0]
+    c = cd = au = aud = 0.0
+    for i in range(n):
+        c += a[i] * th0[i]
+        cd += ad[i] * th0[i] + a[i] * be0[i]  # d/dt (a·ϑ₀)
+        au += a[i] * u[i]
+        aud += ad[i] * u[i] + a[i] * ud[i]
+    x = -gamma * h - c
+    xd = -gamma * hd - cd
+    r = np.sqrt(x * x + eps * eps)
+    S = 0.5 * (x + r)
+    Sd = 0.5 * (1.0 + x / r) * xd
+    Gd = Gp * hd
+    n2 = au + mu2
+    lam = G * S / n2
+    lamd = (Gd * S + G * Sd) / n2 - lam * aud / n2
+    for i in range(n):
+        theta[i] += lam * u[i]
+        beta[i] += lamd * u[i] + lam * ud[i]
+    if kappa == 0.0:
+        return
+    k = c / n2
+    kd = cd / n2 - c * aud / (n2 * n2)
+    tt = ttd = 0.0
+    for i in range(n):
+        ti = th0[i] - k * u[i]
+        tdi = be0[i] - kd * u[i] - k * ud[i]
+        tt += ti * ti
+        ttd += 2.0 * ti * tdi
+    T = np.sqrt(tt + eps_t * eps_t)
+    Td = 0.5 * ttd / T
+    rn = np.sqrt(n2)
+    b = kappa * G * S / rn
+    bd = kappa * (Gd * S + G * Sd) / rn - 0.5 * b * aud / n2
+    f = b / T
+    fd = bd / T - b * Td / (T * T)
+    for i in range(n):
+        ti = th0[i] - k * u[i]
+        tdi = be0[i] - kd * u[i] - k * ud[i]
+        theta[i] += f * ti
+        beta[i] += fd * ti + f * tdi
+
+
+@law
+def avoid_correction(
+    th0: FloatArray,
+    be0: FloatArray,
+    v: FloatArray,
+    P: FloatArray,
+    owner: Any,
+    J: FloatArray,
+    dJ: FloatArray,
+    support: FloatArray,
+    H: FloatArray,
+    HC: FloatArray,
+    tau: float,
+    kinds: Any,
+    params: FloatArray,
+    vel: FloatArray,
+    D: float,
+    gamma: float,
+    eps: float,
+    mu2: float,
+    kappa: float,
+    eps_t: float,
+    Jt: FloatArray,
+    dJt: FloatArray,
+    lam_t: float,
+    rho: float,
+    vi: Any,
+    HL: FloatArray,
+    DL: float,
+    theta: FloatArray,
+    beta: FloatArray,
+) -> int:
+    """ϑ = ϑ₀ + Σ λ_i a_i and its exact β into ``theta``, ``beta``; returns the number of active constraints.
+
+    The one body of :meth:`AvoidField.velocity_and_rate` after its Pinocchio
+    pass: J, dJ (6, nv) the joints' world-frame Jacobian columns and their
+    time variation along v (``computeJointJacobiansTimeVariation``), support
+    (nb, nv) 1 where a dof moves body b. A cover point p has
+    J_p = J_v + J_ω × p (column-wise), ṗ = J_p v and J̇_p = J̇_v + J̇_ω × p + J_ω × ṗ;
+    against obstacle j: h = φ_j(p) − r − margin, a = J_pᵀ∇φ,
+    ḣ = ∇φ·(ṗ − ḋ_j), ȧ = J̇_pᵀ∇φ + J_pᵀ∇²φ (ṗ − ḋ_j). A joint limit: a = ±e_i.
+    """
+    n = th0.shape[0]
+    for i in range(n):
+        theta[i] = th0[i]
+        beta[i] = be0[i]
+    grad = np.empty(3)
+    hess = np.empty((3, 3))
+    Jp = np.empty((3, n))
+    Jpd = np.empty((3, n))
+    a = np.empty(n)
+    ad = np.empty(n)
+    pd = np.empty(3)
+    rel = np.empty(3)
+    Hr = np.empty(3)
+    m = Jt.shape[0]
+    u = np.empty(n)
+    ud = np.empty(n)
+    ra = np.empty(m)
+    rad = np.empty(m)
+    pa = np.empty(n)
+    pad = np.empty(n)
+    zero = np.zeros(n)
+    active = 0
+    K = P.shape[0]
+    A = np.empty((K, n))
+    Ad = np.empty((K, n))
+    hds = np.empty(K)
+    w = np.empty(K)
+    for j in range(kinds.shape[0]):
+        h = HC[j]
+        if h >= D:
+            continue
+        active += 1
+        hmin = np.inf
+        for k in range(K):
+            hmin = min(hmin, H[k, j])
+        z = 0.0
+        for k in range(K):
+            w[k] = np.exp(-(H[k, j] - hmin) / tau)
+            z += w[k]
+        hd = 0.0
+        for k in range(K):
+            w[k] /= z
+            if w[k] == 0.0:
+                continue  # exp underflowed: the sphere adds exactly nothing
+            p = P[k]
+            b = owner[k]
+            for d in range(n):
+                mk = support[b, d]
+                w0, w1, w2 = J[3, d] * mk, J[4, d] * mk, J[5, d] * mk
+                Jp[0, d] = J[0, d] * mk + w1 * p[2] - w2 * p[1]
+                Jp[1, d] = J[1, d] * mk + w2 * p[0] - w0 * p[2]
+                Jp[2, d] = J[2, d] * mk + w0 * p[1] - w1 * p[0]
+            for i in range(3):
+                sv = 0.0
+                for d in range(n):
+                    sv += Jp[i, d] * v[d]
+                pd[i] = sv
+            for d in range(n):
+                mk = support[b, d]
+                w0, w1, w2 = J[3, d] * mk, J[4, d] * mk, J[5, d] * mk
+                u0, u1, u2 = dJ[3, d] * mk, dJ[4, d] * mk, dJ[5, d] * mk
+                Jpd[0, d] = dJ[0, d] * mk + u1 * p[2] - u2 * p[1] + w1 * pd[2] - w2 * pd[1]
+                Jpd[1, d] = dJ[1, d] * mk + u2 * p[0] - u0 * p[2] + w2 * pd[0] - w0 * pd[2]
+                Jpd[2, d] = dJ[2, d] * mk + u0 * p[1] - u1 * p[0] + w0 * pd[1] - w1 * pd[0]
+            shape_distance(kinds[j], params[j], p, grad, hess)
+            for i in range(3):
+                rel[i] = pd[i] - vel[j, i]
+            hds[k] = grad[0] * rel[0] + grad[1] * rel[1] + grad[2] * rel[2]
+            hd += w[k] * hds[k]
+            for i in range(3):
+                Hr[i] = hess[i, 0] * rel[0] + hess[i, 1] * rel[1] + hess[i, 2] * rel[2]
+            for d in range(n):
+                A[k, d] = Jp[0, d] * grad[0] + Jp[1, d] * grad[1] + Jp[2, d] * grad[2]
+                Ad[k, d] = (
+                    Jpd[0, d] * grad[0]
+                    + Jpd[1, d] * grad[1]
+                    + Jpd[2, d] * grad[2]
+                    + Jp[0, d] * Hr[0]
+                    + Jp[1, d] * Hr[1]
+                    + Jp[2, d] * Hr[2]
+                )
+        for d in range(n):
+            a[d] = 0.0
+            ad[d] = 0.0
+        for k in range(K):
+            if w[k] == 0.0:
+                continue
+            wd = w[k] * (hd - hds[k]) / tau  # the soft-min weights' rate
+            for d in range(n):
+                a[d] += w[k] * A[k, d]
+                ad[d] += wd * A[k, d] + w[k] * Ad[k, d]
+        if rho < 1.0:  # u = W a, W = I − (1 − ρ) J⁺J: the push prefers the task's null space
+            for i in range(m):
+                sv = svd = 0.0
+                for d in range(n):
+                    sv += Jt[i, d] * a[d]
+                    svd += dJt[i, d] * a[d] + Jt[i, d] * ad[d]
+                ra[i] = sv
+                rad[i] = svd
+            damped_level_into(Jt, dJt, ra, rad, zero, zero, lam_t, pa, pad)
+            for d in range(n):
+                u[d] = a[d] - (1.0 - rho) * pa[d]
+                ud[d] = ad[d] - (1.0 - rho) * pad[d]
+            _push(a, ad, u, ud, h, hd, D, gamma, eps, mu2, kappa, eps_t, th0, be0, theta, beta)
+        else:
+            _push(a, ad, a, ad, h, hd, D, gamma, eps, mu2, kappa, eps_t, th0, be0, theta, beta)
+    L = vi.shape[0]
+    for i in range(2 * L):
+        h = HL[i]
+        if h >= DL:
+            continue
+        active += 1
+        d = vi[i % L]
+        sgn = 1.0 if i < L else -1.0
+        for e in range(n):
+            a[e] = 0.0
+            ad[e] = 0.0
+        a[d] = sgn
+        _push(a, ad, a, ad, h, sgn * v[d], DL, gamma, eps, 0.0, 0.0, 0.0, th0, be0, theta, beta)
+    return active
+
+
+class AvoidField(JointField):
+    """ϑ = ϑ₀ + Σ_i λ_i a_i: a joint field kept clear of obstacles and inside its joint limits.
+
+    See :func:`avoid` (arguments) and the module docstring (the law). Links
+    are capsules (:class:`LinkCapsule`), each covered by spheres
+    (:func:`sphere_cover`) so that every link–obstacle distance is a smooth
+    point–shape distance. ``time`` [s] is where moving obstacles are
+    evaluated (:meth:`set_time`); β then includes ∂ϑ/∂t.
+
+    Attributes:
+        field: the wrapped joint field ϑ₀.
+        obstacles: the obstacles, a tuple.
+        links: the link capsules, a list of :class:`LinkCapsule`.
+        margin, influence, rate, smoothing, tangent: see :func:`avoid`.
+        time: the time [s] at which moving obstacles are placed.
+    """
+
+    def __init__(
+        self,
+        field: JointField,
+        robot: Robot,
+        obstacles: tuple[Obstacle, ...],
+        margin: float,
+        links: list[LinkCapsule],
+        joint_limits: bool,
+        influence: float,
+        rate: float,
+        smoothing: float,
+        tangent: float,
+        task_weight: float,
+        limit_margin: float,
+        limit_influence: float,
+    ) -> None:
+        """Use :func:`avoid`."""
+        self.field, self.robot, self._arm = field, robot, robot
+        self.nq, self.nv = robot.nq, robot.nv
+        self.obstacles, self.links = obstacles, links
+        self.margin, self.influence, self.rate, self.smoothing = margin, influence, rate, smoothing
+        self.tangent = tangent
+        self.task_weight = task_weight if robot.task_dim < robot.nv else 1.0
+        self._noJ = np.zeros((0, robot.nv))
+        self.softness = 0.01  # τ [m] of the soft-min over the cover spheres
+        self.joint_limits, self.limit_margin, self.limit_influence = (
+            joint_limits,
+            limit_margin,
+            limit_influence,
+        )
+        self.time = 0.0
+        model = robot.model
+        self._model, self._data = (
+            model,
+            model.createData(),
+        )  # its own Data: the wrapped field's is not touched
+        bodies = sorted({model.getJointId(c.joint) for c in links})
+        self._bodies = bodies
+        owner, local, radii = [], [], []
+        for c in links:
+            centres, r = sphere_cover(np.array(c.a), np.array(c.b), c.radius)
+            owner += [bodies.index(model.getJointId(c.joint))] * len(centres)
+            local.append(centres)
+            radii += [r] * len(centres)
+        self._owner = np.array(owner, dtype=np.int64)
+        self._local = np.ascontiguousarray(np.vstack(local))
+        self._radii = np.array(radii)
+        support = np.zeros((len(bodies), robot.nv))
+        for b, j in enumerate(bodies):
+            for s in model.supports[j]:
+                if s > 0:
+                    support[b, model.idx_vs[s] : model.idx_vs[s] + model.nvs[s]] = 1.0
+        self._support = support
+        self._kinds = np.array([o.kind for o in obstacles], dtype=np.int64)
+        self._params = np.ascontiguousarray(
+            np.array([o.parameters(0.0) for o in obstacles]).reshape(-1, NPARAM)
+        )
+        self._vel = np.zeros((len(obstacles), 3))
+        self._moving = [i for i, o in enumerate(obstacles) if o.moving]
+        K = self._owner.shape[0]
+        self._P, self._H = np.empty((K, 3)), np.empty((K, len(obstacles)))
+        self._HC = np.empty(len(obstacles))
+        self._Rs, self._ts = np.empty((len(bodies), 3, 3)), np.empty((len(bodies), 3))
+        qi, vi, lo, hi = [], [], [], []
+        if joint_limits:
+            for j in range(1, model.njoints):
+                if model.nqs[j] != model.nvs[j]:
+                    continue  # continuous or free joints: no position limits
+                for e in range(model.nqs[j]):
+                    i = model.idx_qs[j] + e
+                    if np.isfinite(model.lowerPositionLimit[i]) and np.isfinite(model.upperPositionLimit[i]):
+                        qi.append(i)
+                        vi.append(model.idx_vs[j] + e)
+                        lo.append(model.lowerPositionLimit[i])
+                        hi.append(model.upperPositionLimit[i])
+        self._qi, self._vi = np.array(qi, dtype=np.int64), np.array(vi, dtype=np.int64)
+        self._lo, self._hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+        for i in range(len(lo)):
+            if hi[i] - lo[i] <= 2.0 * limit_margin:
+                raise InputError(
+                    f"limit_margin = {limit_margin:g} rad leaves no room in joint coordinate q[{qi[i]}] "
+                    f"(limits [{lo[i]:g}, {hi[i]:g}]): expected less than half its range",
+                    "limit_margin",
+                )
+        self._HL = np.empty(2 * len(lo))
+        self.last_active = 0
+
+    # ------------------------------------------------------------------ time
+    def set_time(self, t: float) -> None:
+        """Place moving obstacles at time t [s] (no effect on fixed ones)."""
+        self.time = real(t, "t", "s")
+        self._place()
+
+    def _place(self) -> None:
+        for i in self._moving:
+            o = self.obstacles[i]
+            d, dd = o.displacement(self.time)
+            self._params[i] = o._moved(d)
+            self._vel[i] = dd
+
+    def task_field(self) -> TaskField | None:
+        """The wrapped field's task field (the contour or point it follows), if any."""
+        return self.field.task_field()
+
+    # ------------------------------------------------------------------ the law
+    def _clearances(self, q: FloatArray) -> tuple[float, float]:
+        data = self._data
+        pin.forwardKinematics(self._model, data, q)
+        Rs, ts, oMi = self._Rs, self._ts, data.oMi
+        for b, j in enumerate(self._bodies):
+            M = oMi[j]
+            Rs[b] = M.rotation
+            ts[b] = M.translation
+        h = avoid_clearances(
+            Rs,
+            ts,
+            self._owner,
+            self._local,
+            self._radii,
+            self._kinds,
+            self._params,
+            self.margin,
+            self.softness,
+            self._P,
+            self._H,
+            self._HC,
+        )
+        hl = limit_clearances(q, self._qi, self._lo, self._hi, self.limit_margin, self._HL)
+        return h, hl
+
+    def velocity_and_rate(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(ϑ [rad/s], β [rad/s²]): ϑ₀, β₀ of the wrapped field, pushed by every constraint within reach.
+
+        Returns the wrapped field's own arrays (bit for bit) when every link is
+        farther than margin + influence from every obstacle and every joint
+        farther than limit_margin + limit_influence from its limits.
+        """
+        finite_point(self, q, "q")
+        finite_point(self, v, "v")
+        th0, be0 = joint_velocity(self.field, q, v)
+        if self._moving:
+            self._place()
+        h, hl = self._clearances(q)
+        if h >= self.influence and hl >= self.limit_influence:
+            self.last_active = 0
+            return th0, be0
+        data = self._data
+        pin.computeJointJacobiansTimeVariation(self._model, data, q, v)
+        rho = self.task_weight
+        if rho < 1.0:
+            fid, ax = self._arm.ee_frame_id, self._arm._ax
+            pin.updateFramePlacement(self._model, data, fid)
+            Jt = pin.getFrameJacobian(self._model, data, fid, _LWA)[ax]
+            dJt = pin.getFrameJacobianTimeVariation(self._model, data, fid, _LWA)[ax]
+        else:
+            Jt = dJt = self._noJ
+        n = self.nv
+        theta, beta = np.empty(n), np.empty(n)
+        self.last_active = avoid_correction(
+            th0,
+            be0,
+            v,
+            self._P,
+            self._owner,
+            data.J,
+            data.dJ,
+            self._support,
+            self._H,
+            self._HC,
+            self.softness,
+            self._kinds,
+            self._params,
+            self._vel,
+            self.influence,
+            self.rate,
+            self.smoothing,
+            1e-6,
+            self.tangent,
+            0.01,
+            Jt,
+            dJt,
+            1e-3,
+            rho,
+            self._vi,
+            self._HL,
+            self.limit_influence,
+            theta,
+            beta,
+        )
+        return theta, beta
+
+    # ------------------------------------------------------------------ measures
+    def clearances(self, Q: Any, t: Any = None) -> FloatArray:
+        """Smallest link–obstacle clearance [m] of each row of Q (n, nq): min φ(p_k) − r_k over the covers.
+
+        A lower bound of the true distance between the link capsules and the
+        obstacles (the covers contain the capsules; the box's φ is a lower
+        bound). t: None (obstacles at :attr:`time`) or the time [s] of each row.
+        """
+        Q = rows(Q, self.nq, "Q", "configurations")
+        ts = None if t is None else vector(t, Q.shape[0], "t", "(n,) times [s]")
+        out = np.empty(Q.shape[0])
+        keep = self.time
+        try:
+            for i in range(Q.shape[0]):
+                if ts is not None and self._moving:
+                    self.time = float(ts[i])
+                    self._place()
+                out[i] = self._clearances(Q[i])[0] + self.margin
+        finally:
+            self.time = keep
+            self._place()
+        return out
+
+    def closest_points(self, q: Any) -> list[tuple[FloatArray, FloatArray, float]]:
+        """For each obstacle, (point on the link surface [m], point on the obstacle [m], clearance [m]) at q.
+
+        The closest cover sphere to each obstacle; the obstacle's point is
+        x − φ∇φ (exact for the sphere and capsule, close for the box). For
+        the viewer's segments.
+        """
+        q = vector(q, self.nq, "q", "(nq,)")
+        self._clearances(q)
+        out = []
+        grad, hess = np.empty(3), np.empty((3, 3))
+        for j, o in enumerate(self.obstacles):
+            k = int(np.argmin(self._H[:, j]))
+            p = self._P[k].copy()
+            phi = shape_distance(o.kind, self._params[j], p, grad, hess)
+            g = grad / max(float(np.linalg.norm(grad)), 1e-12)
+            out.append((p - self._radii[k] * g, p - phi * g, float(phi - self._radii[k])))
+        return out
+
+    def cover(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(joint ids (K,), centres (K, 3) in their joint frames [m], radii (K,) [m]) of the link covers."""
+        return np.array(self._bodies)[self._owner], self._local.copy(), self._radii.copy()
+
+    def __repr__(self) -> str:
+        """Wrapped field, obstacles and margin."""
+        return f"AvoidField({self.field!r}, obstacles={list(self.obstacles)!r}, margin={self.margin:g})"
+
+
+def _fraction(x: Any, name: str) -> float:
+    val = positive_scalar(x, name)
+    if val > 1.0:
+        raise InputError(f"{name} must be in (0, 1], got {x!r}", name)
+    return val
+
+
+def avoid(
+    field: JointField | TaskField | PoseField,
+    robot: Robot,
+    obstacles: Any,
+    margin: float = 0.05,
+    links: Any = None,
+    joint_limits: bool = True,
+    *,
+    influence: float = 0.05,
+    rate: float = 4.0,
+    smoothing: float = 0.01,
+    tangent: float = 1.0,
+    task_weight: float = 0.1,
+    link_radius: Any = 0.05,
+    limit_margin: float = 0.05,
+    limit_influence: float = 0.2,
+) -> AvoidField:
+    """Wrap a field so that every listed link keeps ``margin`` from every obstacle and joints stay in limits.
+
+    The law (a closed-form barrier push per constraint, module docstring):
+    ϑ = ϑ₀ + Σ_i g(h_i) S(−γh_i − a_i·ϑ₀) a_i / (‖a_i‖² + μ²), μ = 1e-3 m/rad.
+    Beyond ``influence`` (every link farther than margin + influence from
+    every obstacle, every joint farther than limit_margin + limit_influence
+    from its limits) ϑ = ϑ₀ exactly. β = Dϑ·v is exact (analytic).
+
+    Args:
+        field: a JointField, or a TaskField / PoseField (mapped with
+            :func:`~vfc_pin.fields.task_to_joint` first).
+        robot: the Robot the field drives.
+        obstacles: a :class:`~vfc_pin.fields.Sphere`, :class:`~vfc_pin.fields.Box`,
+            :class:`~vfc_pin.fields.Capsule`, or a sequence of them (may be empty:
+            joint limits only).
+        margin: clearance [m] > 0 kept between the links' capsules and the obstacles.
+        links: None (every moving link, :func:`link_capsules` with ``link_radius``),
+            joint names (those links only), or :class:`LinkCapsule` objects.
+        joint_limits: also keep every bounded joint ``limit_margin`` inside its limits.
+        influence: D [m] > 0: the push starts where the clearance minus margin
+            falls below D and is full below D/2.
+        rate: γ [1/s] > 0 of the barrier condition ḣ ≥ −γh.
+        smoothing: ε [m/s] > 0 of the smooth max S.
+        tangent: κ ≥ 0: how much of the speed taken out towards an obstacle is
+            given back along its boundary (ϑ₀'s tangential part); 0: none.
+        task_weight: ρ in (0, 1] on a redundant arm: the push's metric is
+            W = I − (1 − ρ) J⁺J, so it moves the links through the task's null
+            space first and the task point ρ times as readily; 1: the Euclidean
+            metric (always, on a square arm).
+        link_radius: [m] of the default capsules: a number, or a dict joint name -> radius.
+        limit_margin: [rad] > 0 kept from each joint limit.
+        limit_influence: [rad] > 0, the influence distance of the limits.
+
+    Raises:
+        InputError: a bad argument (named), e.g. an obstacle that is not a shape
+            or a margin ≤ 0.
+    """
+    check_robot(robot)
+    if isinstance(field, (TaskField, PoseField)):
+        field = task_to_joint(field, robot)
+    if not isinstance(field, JointField):
+        raise InputError(
+            f"field must be a JointField, a TaskField or a PoseField, got {describe(field)}", "field"
+        )
+    if (field.nq, field.nv) != (robot.nq, robot.nv):
+        raise InputError(
+            f"field is for (nq, nv) = {(field.nq, field.nv)}, but the robot has {(robot.nq, robot.nv)}",
+            "field",
+        )
+    obs = check_obstacles(obstacles)
+    margin = positive_scalar(margin, "margin", "m")
+    caps = _check_links(robot, links, link_radius)
+    return AvoidField(
+        field,
+        robot,
+        obs,
+        margin,
+        caps,
+        flag(joint_limits, "joint_limits"),
+        positive_scalar(influence, "influence", "m"),
+        positive_scalar(rate, "rate", "1/s"),
+        positive_scalar(smoothing, "smoothing", "m/s"),
+        positive_scalar(tangent, "tangent", allow_zero=True),
+        _fraction(task_weight, "task_weight"),
+        positive_scalar(limit_margin, "limit_margin", "rad"),
+        positive_scalar(limit_influence, "limit_influence", "rad"),
+    )
+
+
+__all__ = ["AvoidField", "LinkCapsule", "avoid", "link_capsules", "sphere_cover"]

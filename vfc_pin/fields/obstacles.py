@@ -1,0 +1,353 @@
+"""Analytic obstacles: :class:`Sphere`, :class:`Box` (rounded) and :class:`Capsule`.
+
+Each shape gives its signed distance φ(x) [m] to a point x (negative inside),
+the gradient ∇φ(x) (3,) and the Hessian ∇²φ(x) (3, 3) [1/m], which
+:func:`~vfc_pin.fields.avoid` needs for an exact β. The three have one body,
+:func:`shape_distance` (compiled), called by the shapes' methods and by the
+avoidance field alike.
+
+A shape may move: ``motion(t) -> (d(t), ḋ(t))`` gives a displacement d [m] of
+the whole shape from where it was given, and its velocity [m/s]; then
+φ(x, t) = φ₀(x − d(t)) and ∂φ/∂t = −∇φ·ḋ.
+
+Smoothness, where the avoidance field works (outside the shape):
+
+- :class:`Sphere`: φ = ‖x − c‖ − R, C^∞ away from the centre; the true distance.
+- :class:`Capsule`: the distance to the segment a–b minus R, the true distance;
+  C¹, its Hessian jumps on the two planes through a and b normal to the axis.
+- :class:`Box`: a box with rounded edges and corners whose distance is C²
+  outside its core (the exact Euclidean distance to a box is only C¹: its
+  Hessian jumps between the face, edge and corner regions). The core is the box
+  shrunk by the rounding r; φ(x) = ‖(|u| − b_core)₊‖₃ − r with u = Rᵀ(x − c),
+  the L³ norm of the outward excess. The shape {φ ≤ 0} has the given half
+  extents along its axes, and contains the Euclidean rounded box of the same
+  core and r. φ is 1-Lipschitz, so it is a lower bound of the Euclidean
+  distance to the shape (equal along the faces' normals, within a factor
+  3^(1/6) ≈ 1.2 off a corner): a clearance measured with it is conservative.
+  Inside the core φ = max_i(|u_i| − b_i) − r (continuous only).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .._checks import FloatArray, describe, matrix, positive_scalar, real, vector
+from .._compiled import law
+from ..exceptions import InputError
+
+#: shape codes of :func:`shape_distance`
+SPHERE, CAPSULE, BOX = 0, 1, 2
+#: length of a shape's parameter vector
+NPARAM = 16
+
+Motion = Callable[[float], Any]
+
+
+@law
+def _about_point(x: FloatArray, c: FloatArray, grad: FloatArray, hess: FloatArray) -> float:
+    """ρ = ‖x − c‖, ∇ρ = n, ∇²ρ = (I − nnᵀ)/ρ (n = e_z, ∇²ρ = 0 at ρ = 0)."""
+    d0, d1, d2 = x[0] - c[0], x[1] - c[1], x[2] - c[2]
+    rho = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if rho < 1e-12:
+        grad[0], grad[1], grad[2] = 0.0, 0.0, 1.0
+        for i in range(3):
+            for j in range(3):
+                hess[i, j] = 0.0
+        return rho
+    grad[0], grad[1], grad[2] = d0 / rho, d1 / rho, d2 / rho
+    for i in range(3):
+        for j in range(3):
+            hess[i, j] = ((1.0 if i == j else 0.0) - grad[i] * grad[j]) / rho
+    return rho
+
+
+@law
+def shape_distance(kind: int, P: FloatArray, x: FloatArray, grad: FloatArray, hess: FloatArray) -> float:
+    """φ(x) [m] of shape ``kind`` with parameters P (:data:`NPARAM`,); writes ∇φ (3,) and ∇²φ (3, 3).
+
+    The one body of the shapes' distances (module docstring). Parameters:
+    sphere P = (c, R); capsule P = (a, b, R); box P = (c, b_core, r, R row-major).
+    """
+    if kind == 0:
+        return _about_point(x, P[0:3], grad, hess) - P[3]
+    if kind == 1:
+        e0, e1, e2 = P[3] - P[0], P[4] - P[1], P[5] - P[2]
+        L2 = e0 * e0 + e1 * e1 + e2 * e2
+        s = 0.0
+        if L2 > 0.0:
+            s = ((x[0] - P[0]) * e0 + (x[1] - P[1]) * e1 + (x[2] - P[2]) * e2) / L2
+        if s <= 0.0:
+            return _about_point(x, P[0:3], grad, hess) - P[6]
+        if s >= 1.0:
+            return _about_point(x, P[3:6], grad, hess) - P[6]
+        c = np.empty(3)
+        c[0], c[1], c[2] = P[0] + s * e0, P[1] + s * e1, P[2] + s * e2
+        rho = _about_point(x, c, grad, hess)
+        if rho >= 1e-12:  # on the cylinder: the axis direction has no curvature
+            inv = 1.0 / (L2 * rho)
+            ee = (e0, e1, e2)
+            for i in range(3):
+                for j in range(3):
+                    hess[i, j] -= ee[i] * ee[j] * inv
+        return rho - P[6]
+    # box: u = Rᵀ(x − c) in the box's axes
+    u = np.empty(3)
+    for i in range(3):
+        u[i] = (
+            P[7 + i] * (x[0] - P[0]) + P[10 + i] * (x[1] - P[1]) + P[13 + i] * (x[2] - P[2])
+        )  # column i of R
+    sg = np.empty(3)
+    w = np.empty(3)
+    S3 = 0.0
+    big, arg = -np.inf, 0
+    for i in range(3):
+        sg[i] = 1.0 if u[i] >= 0.0 else -1.0
+        ex = abs(u[i]) - P[3 + i]
+        if ex > big:
+            big, arg = ex, i
+        w[i] = ex if ex > 0.0 else 0.0
+        S3 += w[i] * w[i] * w[i]
+    gl = np.zeros(3)
+    Hl = np.zeros((3, 3))
+    if S3 <= 0.0:  # inside the core: the largest excess (a lower bound, continuous only)
+        gl[arg] = sg[arg]
+        phi = big
+    else:
+        d = S3 ** (1.0 / 3.0)
+        d2, d5 = d * d, d**5
+        for i in range(3):
+            gl[i] = sg[i] * w[i] * w[i] / d2
+        for i in range(3):
+            for j in range(3):
+                hij = -2.0 * w[i] * w[i] * w[j] * w[j] / d5
+                if i == j:
+                    hij += 2.0 * w[i] / d2
+                Hl[i, j] = sg[i] * sg[j] * hij
+        phi = d
+    for i in range(3):  # to world axes: ∇φ = R g, ∇²φ = R H Rᵀ
+        grad[i] = P[7 + 3 * i] * gl[0] + P[8 + 3 * i] * gl[1] + P[9 + 3 * i] * gl[2]
+    RH = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            RH[i, j] = P[7 + 3 * i] * Hl[0, j] + P[8 + 3 * i] * Hl[1, j] + P[9 + 3 * i] * Hl[2, j]
+    for i in range(3):
+        for j in range(3):
+            hess[i, j] = RH[i, 0] * P[7 + 3 * j] + RH[i, 1] * P[8 + 3 * j] + RH[i, 2] * P[9 + 3 * j]
+    return phi - P[6]
+
+
+def _point(x: Any, name: str) -> FloatArray:
+    return vector(x, 3, name, "(3,) point in the world frame [m]")
+
+
+class Obstacle(ABC):
+    """An analytic obstacle: signed distance φ(x, t) [m], its gradient and Hessian in x.
+
+    Attributes:
+        kind: the shape code of :func:`shape_distance`.
+        motion: None (fixed), or ``motion(t) -> (d, ḋ)``: a displacement [m]
+            of the whole shape and its velocity [m/s], each (3,).
+    """
+
+    kind: int
+    motion: Motion | None = None
+    _P: FloatArray
+
+    def _set_motion(self, motion: Any) -> None:
+        if motion is not None and not callable(motion):
+            raise InputError(
+                f"motion must be None or a callable t -> (d (3,) [m], ḋ (3,) [m/s]), got {describe(motion)}",
+                "motion",
+            )
+        self.motion = motion
+
+    @property
+    def moving(self) -> bool:
+        """Whether the shape moves (``motion`` is given)."""
+        return self.motion is not None
+
+    def displacement(self, t: float = 0.0) -> tuple[FloatArray, FloatArray]:
+        """(d(t) [m], ḋ(t) [m/s]) of ``motion``, checked; zeros for a fixed shape."""
+        if self.motion is None:
+            return np.zeros(3), np.zeros(3)
+        t = real(t, "t", "s")
+        out = self.motion(t)
+        try:
+            d, dd = out
+        except (TypeError, ValueError):
+            raise InputError(
+                f"motion(t) must return a pair (d (3,) [m], ḋ (3,) [m/s]), got {describe(out)}", "motion"
+            ) from None
+        return _point(d, "motion(t)[0]"), _point(dd, "motion(t)[1]")
+
+    @abstractmethod
+    def _moved(self, d: FloatArray) -> FloatArray:
+        """The parameter vector of the shape displaced by d."""
+
+    def parameters(self, t: float = 0.0) -> FloatArray:
+        """The parameter vector (:data:`NPARAM`,) of :func:`shape_distance` at time t [s]."""
+        if self.motion is None:
+            return self._P
+        return self._moved(self.displacement(t)[0])
+
+    def distance_and_derivatives(self, x: Any, t: float = 0.0) -> tuple[float, FloatArray, FloatArray]:
+        """(φ(x, t) [m], ∇φ (3,), ∇²φ (3, 3) [1/m]) at a world point x [m] and time t [s]."""
+        x = _point(x, "x")
+        grad, hess = np.empty(3), np.empty((3, 3))
+        phi = shape_distance(self.kind, self.parameters(t), x, grad, hess)
+        return float(phi), grad, hess
+
+    def distance(self, x: Any, t: float = 0.0) -> float:
+        """Signed distance φ(x, t) [m]: > 0 outside, < 0 inside."""
+        return self.distance_and_derivatives(x, t)[0]
+
+    def gradient(self, x: Any, t: float = 0.0) -> FloatArray:
+        """∇φ(x, t), (3,) (unit length for the sphere and capsule, ≤ 1 for the box)."""
+        return self.distance_and_derivatives(x, t)[1]
+
+    def hessian(self, x: Any, t: float = 0.0) -> FloatArray:
+        """∇²φ(x, t), (3, 3) [1/m], symmetric."""
+        return self.distance_and_derivatives(x, t)[2]
+
+    def time_derivative(self, x: Any, t: float = 0.0) -> float:
+        """∂φ/∂t (x, t) = −∇φ·ḋ [m/s] (zero for a fixed shape)."""
+        return float(-self.gradient(x, t) @ self.displacement(t)[1])
+
+
+def _finite_radius(radius: Any, name: str = "radius") -> float:
+    return positive_scalar(radius, name, "m")
+
+
+class Sphere(Obstacle):
+    """A sphere of centre c [m] and radius R [m] > 0: φ = ‖x − c‖ − R.
+
+    In a planar task (the paper's arm in the x–z plane) a sphere centred in
+    the plane is a disc there.
+    """
+
+    kind = SPHERE
+
+    def __init__(self, center: Any, radius: float, motion: Motion | None = None) -> None:
+        """Check the centre (3,) [m] and the radius > 0 [m]; ``motion`` as in :class:`Obstacle`."""
+        self.center = _point(center, "center")
+        self.radius = _finite_radius(radius)
+        self._set_motion(motion)
+        P = np.zeros(NPARAM)
+        P[0:3], P[3] = self.center, self.radius
+        self._P = P
+
+    def _moved(self, d: FloatArray) -> FloatArray:
+        P = self._P.copy()
+        P[0:3] += d
+        return P
+
+    def __repr__(self) -> str:
+        """Centre and radius."""
+        return f"Sphere(center={self.center.tolist()}, radius={self.radius:g})"
+
+
+class Capsule(Obstacle):
+    """The points within R [m] > 0 of the segment a–b [m]: φ = dist(x, [a, b]) − R (a = b: a sphere)."""
+
+    kind = CAPSULE
+
+    def __init__(self, a: Any, b: Any, radius: float, motion: Motion | None = None) -> None:
+        """Check the end points (3,) [m] and the radius > 0 [m]; ``motion`` as in :class:`Obstacle`."""
+        self.a, self.b = _point(a, "a"), _point(b, "b")
+        self.radius = _finite_radius(radius)
+        self._set_motion(motion)
+        P = np.zeros(NPARAM)
+        P[0:3], P[3:6], P[6] = self.a, self.b, self.radius
+        self._P = P
+
+    def _moved(self, d: FloatArray) -> FloatArray:
+        P = self._P.copy()
+        P[0:3] += d
+        P[3:6] += d
+        return P
+
+    def __repr__(self) -> str:
+        """End points and radius."""
+        return f"Capsule(a={self.a.tolist()}, b={self.b.tolist()}, radius={self.radius:g})"
+
+
+class Box(Obstacle):
+    """A box of centre c [m], half extents h [m] (each > 0) along the columns of ``rotation``, rounded.
+
+    The edges and corners are rounded by ``rounding`` r [m] (0 ≤ r ≤ min h;
+    default 10 % of the smallest half extent) with an L³ norm, so that φ is C²
+    outside the core (module docstring).
+    """
+
+    kind = BOX
+
+    def __init__(
+        self,
+        center: Any,
+        half_extents: Any,
+        rotation: Any = None,
+        rounding: float | None = None,
+        motion: Motion | None = None,
+    ) -> None:
+        """Check centre (3,) [m], half extents (3,) > 0 [m], a rotation matrix (3, 3) and the rounding [m]."""
+        self.center = _point(center, "center")
+        h = vector(half_extents, 3, "half_extents", "(3,) half extents [m]")
+        if np.any(h <= 0.0):
+            raise InputError(f"half_extents must all be > 0 [m], got {h.tolist()}", "half_extents")
+        self.half_extents = h
+        R = np.eye(3) if rotation is None else matrix(rotation, (3, 3), "rotation", "a rotation matrix")
+        if not (np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0.0):
+            raise InputError(
+                f"rotation must be a rotation matrix (RᵀR = I, det R = +1), got {np.round(R, 6).tolist()}",
+                "rotation",
+            )
+        self.rotation = R
+        r = 0.1 * float(h.min()) if rounding is None else real(rounding, "rounding", "m")
+        if not 0.0 <= r <= float(h.min()):
+            raise InputError(
+                f"rounding must be in [0, {float(h.min()):g}] m (the smallest half extent), got {rounding!r}",
+                "rounding",
+            )
+        self.rounding = r
+        self._set_motion(motion)
+        P = np.zeros(NPARAM)
+        P[0:3], P[3:6], P[6], P[7:16] = self.center, h - r, r, R.reshape(-1)
+        self._P = P
+
+    def _moved(self, d: FloatArray) -> FloatArray:
+        P = self._P.copy()
+        P[0:3] += d
+        return P
+
+    def __repr__(self) -> str:
+        """Centre, half extents and rounding."""
+        return (
+            f"Box(center={self.center.tolist()}, half_extents={self.half_extents.tolist()}, "
+            f"rounding={self.rounding:g})"
+        )
+
+
+def check_obstacles(obstacles: Any) -> tuple[Obstacle, ...]:
+    """One obstacle or a sequence of them, as a tuple; InputError naming ``obstacles`` otherwise."""
+    if isinstance(obstacles, Obstacle):
+        return (obstacles,)
+    if isinstance(obstacles, (str, bytes)) or not hasattr(obstacles, "__iter__"):
+        raise InputError(
+            f"obstacles must be a Sphere, Box, Capsule or a sequence of them, got {describe(obstacles)}",
+            "obstacles",
+        )
+    out = tuple(obstacles)
+    for i, o in enumerate(out):
+        if not isinstance(o, Obstacle):
+            raise InputError(
+                f"obstacles[{i}] must be a Sphere, Box or Capsule (vfc_pin.fields), got {describe(o)}",
+                "obstacles",
+            )
+    return out
+
+
+__all__ = ["Box", "Capsule", "Obstacle", "Sphere", "check_obstacles", "shape_distance"]
