@@ -166,8 +166,7 @@ def gate(h: float, D: float) -> tuple[float, float]:
 
 @law
 def avoid_clearances(
-    Rs: FloatArray,
-    ts: FloatArray,
+    Ms: FloatArray,
     owner: Any,
     local: FloatArray,
     radii: FloatArray,
@@ -183,7 +182,7 @@ def avoid_clearances(
 
     P[k] = R_o local_k + t_o; H[k, j] = φ_j(P[k]) − r_k − margin [m];
     HC[j] = −τ log Σ_k exp(−H[k, j]/τ) ≤ min_k H[k, j] (conservative by at
-    most τ log K). Rs (nb, 3, 3), ts (nb, 3): world placements of the bodies;
+    most τ log K). Ms (nb, 4, 4): the bodies' world placements (homogeneous);
     owner (K,) the body of each cover sphere, local (K, 3) its centre in the
     body [m], radii (K,) its radius [m]; kinds (M,), params (M, NPARAM) the obstacles.
     """
@@ -194,7 +193,10 @@ def avoid_clearances(
         o = owner[k]
         for i in range(3):
             P[k, i] = (
-                ts[o, i] + Rs[o, i, 0] * local[k, 0] + Rs[o, i, 1] * local[k, 1] + Rs[o, i, 2] * local[k, 2]
+                Ms[o, i, 3]
+                + Ms[o, i, 0] * local[k, 0]
+                + Ms[o, i, 1] * local[k, 1]
+                + Ms[o, i, 2] * local[k, 2]
             )
     lo = np.inf
     for j in range(M):
@@ -541,7 +543,7 @@ class AvoidField(JointField):
         K = self._owner.shape[0]
         self._P, self._H = np.empty((K, 3)), np.empty((K, len(obstacles)))
         self._HC = np.empty(len(obstacles))
-        self._Rs, self._ts = np.empty((len(bodies), 3, 3)), np.empty((len(bodies), 3))
+        self._Ms = np.empty((len(bodies), 4, 4))
         qi, vi, lo, hi = [], [], [], []
         if joint_limits:
             for j in range(1, model.njoints):
@@ -587,14 +589,11 @@ class AvoidField(JointField):
     def _clearances(self, q: FloatArray) -> tuple[float, float]:
         data = self._data
         pin.forwardKinematics(self._model, data, q)
-        Rs, ts, oMi = self._Rs, self._ts, data.oMi
+        Ms, oMi = self._Ms, data.oMi
         for b, j in enumerate(self._bodies):
-            M = oMi[j]
-            Rs[b] = M.rotation
-            ts[b] = M.translation
+            Ms[b] = oMi[j].homogeneous
         h = avoid_clearances(
-            Rs,
-            ts,
+            Ms,
             self._owner,
             self._local,
             self._radii,

@@ -48,9 +48,9 @@ Motion = Callable[[float], Any]
 
 
 @law
-def _about_point(x: FloatArray, c: FloatArray, grad: FloatArray, hess: FloatArray) -> float:
-    """ρ = ‖x − c‖, ∇ρ = n, ∇²ρ = (I − nnᵀ)/ρ (n = e_z, ∇²ρ = 0 at ρ = 0)."""
-    d0, d1, d2 = x[0] - c[0], x[1] - c[1], x[2] - c[2]
+def _about_point(x: FloatArray, c0: float, c1: float, c2: float, grad: FloatArray, hess: FloatArray) -> float:
+    """ρ = ‖x − c‖, ∇ρ = n, ∇²ρ = (I − nnᵀ)/ρ (n = e_z, ∇²ρ = 0 at ρ = 0); no allocation (per sample)."""
+    d0, d1, d2 = x[0] - c0, x[1] - c1, x[2] - c2
     rho = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     if rho < 1e-12:
         grad[0], grad[1], grad[2] = 0.0, 0.0, 1.0
@@ -66,14 +66,23 @@ def _about_point(x: FloatArray, c: FloatArray, grad: FloatArray, hess: FloatArra
 
 
 @law
+def _box_axis(u: float, b: float) -> tuple[float, float]:
+    """(sign of u, outward excess (|u| − b)₊) along one box axis."""
+    sg = 1.0 if u >= 0.0 else -1.0
+    ex = abs(u) - b
+    return sg, ex
+
+
+@law
 def shape_distance(kind: int, P: FloatArray, x: FloatArray, grad: FloatArray, hess: FloatArray) -> float:
     """φ(x) [m] of shape ``kind`` with parameters P (:data:`NPARAM`,); writes ∇φ (3,) and ∇²φ (3, 3).
 
     The one body of the shapes' distances (module docstring). Parameters:
     sphere P = (c, R); capsule P = (a, b, R); box P = (c, b_core, r, R row-major).
+    Scalars only (no array is allocated: the field calls it per sample and pair).
     """
     if kind == 0:
-        return _about_point(x, P[0:3], grad, hess) - P[3]
+        return _about_point(x, P[0], P[1], P[2], grad, hess) - P[3]
     if kind == 1:
         e0, e1, e2 = P[3] - P[0], P[4] - P[1], P[5] - P[2]
         L2 = e0 * e0 + e1 * e1 + e2 * e2
@@ -81,63 +90,58 @@ def shape_distance(kind: int, P: FloatArray, x: FloatArray, grad: FloatArray, he
         if L2 > 0.0:
             s = ((x[0] - P[0]) * e0 + (x[1] - P[1]) * e1 + (x[2] - P[2]) * e2) / L2
         if s <= 0.0:
-            return _about_point(x, P[0:3], grad, hess) - P[6]
+            return _about_point(x, P[0], P[1], P[2], grad, hess) - P[6]
         if s >= 1.0:
-            return _about_point(x, P[3:6], grad, hess) - P[6]
-        c = np.empty(3)
-        c[0], c[1], c[2] = P[0] + s * e0, P[1] + s * e1, P[2] + s * e2
-        rho = _about_point(x, c, grad, hess)
-        if rho >= 1e-12:  # on the cylinder: the axis direction has no curvature
+            return _about_point(x, P[3], P[4], P[5], grad, hess) - P[6]
+        rho = _about_point(x, P[0] + s * e0, P[1] + s * e1, P[2] + s * e2, grad, hess)
+        if rho >= 1e-12:  # on the cylinder: no curvature along the axis
             inv = 1.0 / (L2 * rho)
-            ee = (e0, e1, e2)
-            for i in range(3):
-                for j in range(3):
-                    hess[i, j] -= ee[i] * ee[j] * inv
+            hess[0, 0] -= e0 * e0 * inv
+            hess[0, 1] -= e0 * e1 * inv
+            hess[0, 2] -= e0 * e2 * inv
+            hess[1, 0] -= e1 * e0 * inv
+            hess[1, 1] -= e1 * e1 * inv
+            hess[1, 2] -= e1 * e2 * inv
+            hess[2, 0] -= e2 * e0 * inv
+            hess[2, 1] -= e2 * e1 * inv
+            hess[2, 2] -= e2 * e2 * inv
         return rho - P[6]
-    # box: u = Rᵀ(x − c) in the box's axes
-    u = np.empty(3)
-    for i in range(3):
-        u[i] = (
-            P[7 + i] * (x[0] - P[0]) + P[10 + i] * (x[1] - P[1]) + P[13 + i] * (x[2] - P[2])
-        )  # column i of R
-    sg = np.empty(3)
-    w = np.empty(3)
-    S3 = 0.0
-    big, arg = -np.inf, 0
-    for i in range(3):
-        sg[i] = 1.0 if u[i] >= 0.0 else -1.0
-        ex = abs(u[i]) - P[3 + i]
-        if ex > big:
-            big, arg = ex, i
-        w[i] = ex if ex > 0.0 else 0.0
-        S3 += w[i] * w[i] * w[i]
-    gl = np.zeros(3)
-    Hl = np.zeros((3, 3))
+    # box: u = Rᵀ(x − c) in the box's axes (column i of R is P[7 + i], P[10 + i], P[13 + i])
+    y0, y1, y2 = x[0] - P[0], x[1] - P[1], x[2] - P[2]
+    s0, x0 = _box_axis(P[7] * y0 + P[10] * y1 + P[13] * y2, P[3])
+    s1, x1 = _box_axis(P[8] * y0 + P[11] * y1 + P[14] * y2, P[4])
+    s2, x2 = _box_axis(P[9] * y0 + P[12] * y1 + P[15] * y2, P[5])
+    w0, w1, w2 = max(x0, 0.0), max(x1, 0.0), max(x2, 0.0)
+    S3 = w0 * w0 * w0 + w1 * w1 * w1 + w2 * w2 * w2
     if S3 <= 0.0:  # inside the core: the largest excess (a lower bound, continuous only)
-        gl[arg] = sg[arg]
-        phi = big
-    else:
-        d = S3 ** (1.0 / 3.0)
-        d2, d5 = d * d, d**5
+        g0 = g1 = g2 = 0.0
+        if x0 >= x1 and x0 >= x2:
+            phi, g0 = x0, s0
+        elif x1 >= x2:
+            phi, g1 = x1, s1
+        else:
+            phi, g2 = x2, s2
         for i in range(3):
-            gl[i] = sg[i] * w[i] * w[i] / d2
-        for i in range(3):
+            grad[i] = P[7 + 3 * i] * g0 + P[8 + 3 * i] * g1 + P[9 + 3 * i] * g2
             for j in range(3):
-                hij = -2.0 * w[i] * w[i] * w[j] * w[j] / d5
-                if i == j:
-                    hij += 2.0 * w[i] / d2
-                Hl[i, j] = sg[i] * sg[j] * hij
-        phi = d
-    for i in range(3):  # to world axes: ∇φ = R g, ∇²φ = R H Rᵀ
-        grad[i] = P[7 + 3 * i] * gl[0] + P[8 + 3 * i] * gl[1] + P[9 + 3 * i] * gl[2]
-    RH = np.empty((3, 3))
+                hess[i, j] = 0.0
+        return phi - P[6]
+    d = S3 ** (1.0 / 3.0)
+    d2 = d * d
+    g0, g1, g2 = s0 * w0 * w0 / d2, s1 * w1 * w1 / d2, s2 * w2 * w2 / d2  # ∂d/∂u_i
+    for i in range(3):
+        grad[i] = P[7 + 3 * i] * g0 + P[8 + 3 * i] * g1 + P[9 + 3 * i] * g2
+    # ∂²d/∂u_i∂u_j = 2 w_i δ_ij / d² − 2 g_i g_j / d (s_i² = 1); in world axes R (·) Rᵀ
+    k0, k1, k2 = 2.0 * w0 / d2, 2.0 * w1 / d2, 2.0 * w2 / d2
     for i in range(3):
         for j in range(3):
-            RH[i, j] = P[7 + 3 * i] * Hl[0, j] + P[8 + 3 * i] * Hl[1, j] + P[9 + 3 * i] * Hl[2, j]
-    for i in range(3):
-        for j in range(3):
-            hess[i, j] = RH[i, 0] * P[7 + 3 * j] + RH[i, 1] * P[8 + 3 * j] + RH[i, 2] * P[9 + 3 * j]
-    return phi - P[6]
+            hess[i, j] = (
+                P[7 + 3 * i] * k0 * P[7 + 3 * j]
+                + P[8 + 3 * i] * k1 * P[8 + 3 * j]
+                + P[9 + 3 * i] * k2 * P[9 + 3 * j]
+                - 2.0 * grad[i] * grad[j] / d
+            )
+    return d - P[6]
 
 
 def _point(x: Any, name: str) -> FloatArray:
