@@ -88,6 +88,14 @@ def _check_compiled_field(out, tmp_path):
     assert abs(lo - r) < 15.0 and abs(hi - r) < 15.0, run  # on the cycle, within 15 mm
 
 
+def _check_obstacles(out, tmp_path):
+    for name in ("paper arm, disc", "Panda, ball and box"):
+        line = next(line for line in out if line.startswith(name))
+        clear, margin, bare = _numbers(line.split(":", 1)[1])[:3]
+        assert clear >= margin / 2 and math.isfinite(bare), line  # clearance >= margin/2 with avoidance
+    assert "joints inside their limits: True" in out, out
+
+
 # script -> (extra arguments, check of its output lines)
 CHECKS = {
     "paper_arm.py": (["--html", "replay.html"], _check_paper_arm),
@@ -97,6 +105,7 @@ CHECKS = {
     "contour_star.py": (["--duration", "10"], _check_contour_star),  # the approach alone takes about 4 s
     "tool_axis.py": ([], _check_tool_axis),
     "compiled_field.py": (["--duration", "6"], _check_compiled_field),
+    "obstacles.py": ([], _check_obstacles),
 }
 DURATION = "2"  # [s] simulated time per run
 

@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+# /// script
+# dependencies = ["vfc_pin"]
+# ///
+"""Obstacles in the field: a Panda tracing a circle past a ball and a box, and the paper's arm past a disc.
+
+Shows: ``vfc_pin.fields.avoid`` wrapping a task field mapped to joints, so that every link (capsules along
+the kinematic chain) keeps a margin from analytic obstacles (``Sphere``, ``Box``) and the joints stay inside
+their limits, with the exact β the robust VFC needs; the run's smallest clearance (``res.info``) against the
+same run without avoidance; the stick-slip plant with torque limits.
+
+Dependencies: vfc_pin only (example-robot-data, which ships Panda, is a core dependency).
+
+    python examples/obstacles.py                 # 8 s on Panda, 20 s on the paper's arm
+    python examples/obstacles.py --duration 2
+"""
+
+import argparse
+
+import numpy as np
+
+import vfc_pin as vfc
+from vfc_pin.fields import Box, Sphere, avoid
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--duration", type=float, default=None, help="simulated time [s] of each run")
+args = parser.parse_args()
+
+
+def report(name, field, res, bare, after, past_only):
+    """One line: the smallest clearance with and without avoidance, and the curve error after ``after`` [s].
+
+    past_only: count only the samples where every link is out of the obstacles' reach (ϑ = ϑ₀ there).
+    """
+    clear, clear_bare = field.clearances(res.q), field.clearances(bare.q)
+    where = res.t > after
+    if past_only:
+        where &= clear > field.margin + field.influence + 0.01
+    err = 1e3 * res.distance[where].max() if where.any() else float("nan")
+    print(
+        f"{name}: min clearance {1e3 * res.info['min_clearance']:.1f} mm "
+        f"(margin {1e3 * field.margin:.0f} mm; "
+        f"without avoidance {1e3 * clear_bare.min():.1f} mm); "
+        f"{'past the obstacles' if past_only else f'after {after:g} s'} within {err:.2f} mm of the curve"
+    )
+
+
+# The paper's arm (x-z plane): the circle (28) and a disc beside it (a sphere centred in the plane).
+arm = vfc.paper_arm()
+plain = vfc.fields.task_to_joint(vfc.fields.PaperCircle(), arm)
+field = avoid(plain, arm, Sphere((0.608, 0.0, 0.318), 0.03), margin=0.05)  # [m]
+T = 20.0 if args.duration is None else args.duration
+
+
+def paper_run(f):
+    """The paper's experiment (robust VFC, ξ = 10 ms) with field f, stick-slip friction, torque limits."""
+    ctrl = vfc.control.RobustVFC(
+        f, Mbar=np.diag([3.0, 0.2]), Kr=6.6, xi=0.01, sample_time=0.0025, torque_limits=arm.torque_limits
+    )
+    return vfc.simulate(arm, ctrl, np.radians([45.0, 90.0]), duration=T, friction=True, torque_limits=True)
+
+
+report("paper arm, disc", field, paper_run(field), paper_run(plain), after=8.0, past_only=True)
+
+# Panda: a circle in the plane x = 0.4 m, a ball and a box beside the path of its wrist.
+panda = vfc.Robot.from_example_robot_data(
+    "panda",
+    ee_frame="panda_hand",
+    task_axes="xyz",
+    locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
+)
+q_rest = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+centre = np.array([0.40, 0.0, 0.45])
+circle = vfc.fields.circle_3d(center=centre, radius=0.15, normal=(1.0, 0.0, 0.0))
+posture = vfc.fields.JointPointAttractor(q_rest, 1.0, robot=panda)
+plain = vfc.fields.task_to_joint(circle, panda, nullspace=posture)
+obstacles = [Sphere(centre + (0.11, 0.0, 0.15), 0.035), Box(centre + (0.125, 0.15, 0.0), (0.02, 0.03, 0.02))]
+field = avoid(plain, panda, obstacles, margin=0.05)
+T = 8.0 if args.duration is None else args.duration
+
+
+def panda_run(f):
+    """Robust VFC at 1 kHz with field f, M̄ = M(q_rest), stick-slip friction, torque limits."""
+    ctrl = vfc.control.RobustVFC(
+        f,
+        Mbar=panda.mass_matrix(q_rest),
+        Kr=20.0,
+        xi=0.02,
+        sample_time=0.001,
+        torque_limits=panda.torque_limits,
+    )
+    return vfc.simulate(panda, ctrl, q_rest, duration=T, friction=True, torque_limits=True)
+
+
+res = panda_run(field)
+report("Panda, ball and box", field, res, panda_run(plain), after=3.0, past_only=False)  # null space at work
+lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
+print(f"joints inside their limits: {bool(np.all((res.q >= lo) & (res.q <= hi)))}")
