@@ -29,6 +29,7 @@ def test_the_notebooks_are_there():
         "03_tuning_and_robustness.py",
         "04_contours_from_data.py",
         "05_why_velocity_fields.py",
+        "06_obstacles.py",
     ]
 
 
