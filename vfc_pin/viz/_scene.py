@@ -27,6 +27,7 @@ from ..fields.joint_point_attractor import JointPointAttractor
 from ..fields.pose_to_joint import PoseToJointField
 from ..fields.task_point_attractor import TaskPointAttractor
 from . import _geometry as geo
+from . import _obstacles
 from ._animation import clip
 from ._overlays import BACKGROUND, Overlays, split_field
 from ._stick_figure import stick_geometry
@@ -70,6 +71,7 @@ class Scene:
         jf = self.joint_field
         self.pose = jf if isinstance(jf, PoseToJointField) and overlays.tool_axis else None
         self.overlays = overlays
+        self.avoid = _obstacles.avoid_field(jf)  # obstacles, margins and closest-point segments to draw
         visual = robot.visual_model
         if visual is None or visual.ngeoms == 0:
             visual = stick_geometry(robot.model)
@@ -208,6 +210,9 @@ class Scene:
                     )
                 self.vis[path].set_object(mg.TriangularMeshGeometry(av, af), mat)
                 self.vis[path].set_transform(self._arrow_matrix(self.fill, np.zeros(3)))
+        if self.avoid is not None:
+            _obstacles.draw(self.vis, self.avoid, self.size)
+            _obstacles.place(self.vis, self.avoid, q_show)
         self.viz.display(q_show)
         # The camera frames the robot's and the curve's bounding box; the field's arrows may run off the view.
         self._camera(np.vstack([e for e in framed if len(e)]), camera)
@@ -378,6 +383,8 @@ class Scene:
     def display(self, q: FloatArray, v: FloatArray | None = None) -> None:
         """Move the robot (and the velocity arrows) to q, with joint velocity v."""
         self.viz.display(q)
+        if self.avoid is not None:
+            _obstacles.place(self.vis, self.avoid, q)
         if self.pose is not None:
             P, _, D = self.pose.tool_axes(q[None, :])
             self.vis[DESIRED_AXIS].set_transform(self._axis_matrix(P[0], D[0]))
@@ -439,4 +446,6 @@ class Scene:
                 quaternion=np.array([geo.rotation_to(d) for d in D]),
                 scale=np.full((nf, 3), self.axis_length),
             )
+        if self.avoid is not None:
+            clips.update(_obstacles.clips(self.vis, self.avoid, frames.q, keys, fps))
         return Animation(clips=clips, default_framerate=fps)
