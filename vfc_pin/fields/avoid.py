@@ -1,21 +1,23 @@
 """Keeping the whole arm clear of obstacles and inside its joint limits: :func:`avoid`.
 
-The law (docs page ``docs/obstacles.md``). Every constraint i (a sphere of a
-link's cover against an obstacle, or a joint against one of its limits) has a
-clearance h_i(q) ≥ 0 wanted, its gradient a_i = ∇h_i (nv,) and the barrier
-condition ḣ_i = a_i·ϑ ≥ −γ h_i of a control barrier function. The field is
-the wrapped ϑ₀ plus one closed-form push along each a_i::
+The law (docs page ``docs/obstacles.md``). Each obstacle j has one clearance
+h_j(q) = softmin_k (φ_j(p_k) − r_k) − margin over the cover spheres k of every
+link (a lower bound of the smallest), each bounded joint two (q − lower − δ,
+upper − q − δ); a = ∇h (nv,). The barrier condition of a control barrier
+function is ḣ = a·ϑ ≥ −γh, and the field adds one closed-form push per
+constraint to the wrapped ϑ₀::
 
-    x_i = −γ h_i − a_i·ϑ₀                    (how much ϑ₀ violates the condition)
-    λ_i = g(h_i) S(x_i) / (‖a_i‖² + μ²)       S(x) = (x + √(x² + ε²)) / 2 ≥ max(x, 0)
-    ϑ   = ϑ₀ + Σ_i λ_i a_i
+    x = −γ h − a·ϑ₀                 (how much ϑ₀ violates the condition)
+    S = (x + √(x² + ε²)) / 2         (a smooth max(x, 0), S ≥ max(x, 0))
+    u = W a, n² = a·u + μ²           (W = I − (1 − ρ) J⁺J: the task's null space first)
+    t = ϑ₀ − (a·ϑ₀ / n²) u           (ϑ₀'s part along the boundary), T = √(‖t‖² + ε_t²)
+    ϑ = ϑ₀ + Σ g(h) [S/n² u + κ S/(n T) t]
 
 with g a C² gate: 1 for h ≤ D/2, 0 for h ≥ D (D the influence distance). So
-ϑ = ϑ₀ exactly (the same arrays) when every h_i ≥ D; ϑ is C¹ wherever the
-distances are C², and β = Dϑ·v is its exact derivative (:func:`avoid_correction`):
-with ḣ = a·v (+ ∂h/∂t for a moving obstacle), ȧ from the shape's Hessian and
-the point's J̇, and β₀ of the wrapped field,
-β = β₀ + Σ (λ̇_i a_i + λ_i ȧ_i).
+ϑ = ϑ₀ exactly (the same arrays) when every h ≥ D; ϑ is C¹ wherever the
+distances are C², and β = Dϑ·v is its exact derivative (:func:`avoid_correction`),
+from ḣ = a·v (+ ∂h/∂t for a moving obstacle), ȧ (the shape's Hessian, the
+points' J̇), J̇ of the task frame and β₀ of the wrapped field.
 """
 
 from __future__ import annotations
