@@ -99,6 +99,8 @@ def test_every_page_is_built(built):
         "notebooks/03_tuning_and_robustness",
         "notebooks/04_contours_from_data",
         "notebooks/05_why_velocity_fields",
+        "obstacles",
+        "notebooks/06_obstacles",
     ]
     missing = [p for p in pages if not (out / f"{p}.html").is_file()]
     assert not missing, missing
