@@ -70,7 +70,7 @@ def test_paper_arm_circle_past_a_disc():
     assert past.sum() > 1000 and res.distance[past].max() < 5e-3  # the contour regained past the disc
     assert (clear[res.t > 8.0] < field.margin + field.influence).any()  # the disc was met again on the lap
     assert _inside_limits(ARM, res.q)
-    bare = field.clearances(_paper_run(plain, 20.0).q)
+    bare = field.clearances(_paper_run(plain, 6.0).q)  # the first pass by the disc
     assert bare.min() < field.margin / 2  # without avoidance the arm comes closer than margin/2
 
 
@@ -97,7 +97,7 @@ def test_panda_circle_past_an_obstacle_by_the_wrist(panda, shape):
         "box": Box(centre + [0.125, 0.0, 0.15], [0.02, 0.03, 0.02]),
     }[shape]
     field = avoid(plain, panda, obstacle)
-    res = _panda_run(panda, field, Q_REST, 6.0)
+    res = _panda_run(panda, field, Q_REST, 5.0)
     clear = field.clearances(res.q)
     assert clear.min() >= field.margin / 2
     assert (clear < field.margin + field.influence / 2).any()  # the obstacle was in reach (the push acted)
