@@ -41,7 +41,7 @@ def obstacles(count: int, near: bool) -> list:
 def main() -> None:
     """Print the table: per-sample time of the wrapped field and of avoid, and their ratio."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--repeat", type=int, default=30)
     args = parser.parse_args()
     panda, jf = panda_circle()
     q = Q_REST + np.array([0.1, 0.2, -0.1, 0.3, 0.1, -0.2, 0.1])

@@ -106,3 +106,13 @@ def test_bad_points_and_motions():
         SHAPES["sphere"].distance([np.nan, 0.0, 0.0])
     with pytest.raises(InputError, match="motion"):
         Sphere([0, 0, 0], 0.1, motion=lambda t: 3.0).distance([1.0, 0.0, 0.0], 0.5)
+
+
+@pytest.mark.parametrize("name", sorted(SHAPES))
+def test_the_cheap_lower_bound_never_exceeds_the_distance(name):
+    from vfc_pin.fields.obstacles import lower_bound
+
+    shape, rng = SHAPES[name], np.random.default_rng(4)
+    c, rb, s, r0 = np.split(lower_bound(shape.kind, shape.parameters()), [3, 4, 5])
+    for x in rng.normal(size=(300, 3)) * 0.5:
+        assert s[0] * (np.linalg.norm(x - c) - rb[0]) - r0[0] <= shape.distance(x) + 1e-12

@@ -35,7 +35,7 @@ from .._checks import robot as check_robot
 from .._compiled import law
 from ..exceptions import InputError, JointNotFoundError
 from .base import JointField, TaskField, damped_level_into, finite_point, joint_velocity
-from .obstacles import NPARAM, Obstacle, check_obstacles, shape_distance
+from .obstacles import NPARAM, Obstacle, check_obstacles, lower_bound, shape_distance
 from .pose import PoseField
 from .task_to_joint import task_to_joint
 
@@ -176,11 +176,17 @@ def avoid_clearances(
     params: FloatArray,
     margin: float,
     tau: float,
+    bounds: FloatArray,
+    cut: float,
     P: FloatArray,
     H: FloatArray,
     HC: FloatArray,
 ) -> float:
     """Cover points, their clearances H and each obstacle's soft-min clearance HC; returns min HC.
+
+    An obstacle whose cheap lower bound (``bounds``, :func:`~vfc_pin.fields.obstacles.lower_bound`)
+    already puts HC at or beyond ``cut`` gets that bound as HC and H[:, j] is left unwritten (the
+    push is exactly zero there); ``cut = inf`` computes every pair.
 
     P[k] = R_o local_k + t_o; H[k, j] = φ_j(P[k]) − r_k − margin [m];
     HC[j] = −τ log Σ_k exp(−H[k, j]/τ) ≤ min_k H[k, j] (conservative by at
@@ -201,7 +207,18 @@ def avoid_clearances(
                 + Ms[o, i, 2] * local[k, 2]
             )
     lo = np.inf
+    slack = tau * np.log(K)  # HC ≥ min_k H − τ log K
     for j in range(M):
+        if cut < np.inf:
+            b = np.inf
+            for k in range(K):
+                d0, d1, d2 = P[k, 0] - bounds[j, 0], P[k, 1] - bounds[j, 1], P[k, 2] - bounds[j, 2]
+                lb = bounds[j, 4] * (np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - bounds[j, 3]) - bounds[j, 5]
+                b = min(b, lb - radii[k] - margin)
+            if b - slack >= cut:
+                HC[j] = b - slack
+                lo = min(lo, HC[j])
+                continue
         m = np.inf
         for k in range(K):
             h = shape_distance(kinds[j], params[j], P[k], grad, hess) - radii[k] - margin
@@ -209,7 +226,9 @@ def avoid_clearances(
             m = min(m, h)
         z = 0.0
         for k in range(K):
-            z += np.exp(-(H[k, j] - m) / tau)
+            e = (H[k, j] - m) / tau
+            if e < 37.0:  # e^-37 < 1e-16: below the rounding of the sum (as in avoid_correction)
+                z += np.exp(-e)
         HC[j] = m - tau * np.log(z)
         lo = min(lo, HC[j])
     return lo
@@ -381,17 +400,21 @@ def avoid_correction(
             hmin = min(hmin, H[k, j])
         z = 0.0
         for k in range(K):
-            w[k] = np.exp(-(H[k, j] - hmin) / tau)
+            e = (H[k, j] - hmin) / tau
+            w[k] = np.exp(-e) if e < 37.0 else 0.0  # e^-37 < 1e-16: below the rounding of the sums
             z += w[k]
         hd = 0.0
         for k in range(K):
             w[k] /= z
             if w[k] == 0.0:
-                continue  # exp underflowed: the sphere adds exactly nothing
+                continue  # a sphere farther than 37 τ beyond the closest adds nothing
             p = P[k]
             b = owner[k]
             for d in range(n):
                 mk = support[b, d]
+                if mk == 0.0:  # a dof that does not move this body
+                    Jp[0, d] = Jp[1, d] = Jp[2, d] = 0.0
+                    continue
                 w0, w1, w2 = J[3, d] * mk, J[4, d] * mk, J[5, d] * mk
                 Jp[0, d] = J[0, d] * mk + w1 * p[2] - w2 * p[1]
                 Jp[1, d] = J[1, d] * mk + w2 * p[0] - w0 * p[2]
@@ -403,6 +426,9 @@ def avoid_correction(
                 pd[i] = sv
             for d in range(n):
                 mk = support[b, d]
+                if mk == 0.0:
+                    Jpd[0, d] = Jpd[1, d] = Jpd[2, d] = 0.0
+                    continue
                 w0, w1, w2 = J[3, d] * mk, J[4, d] * mk, J[5, d] * mk
                 u0, u1, u2 = dJ[3, d] * mk, dJ[4, d] * mk, dJ[5, d] * mk
                 Jpd[0, d] = dJ[0, d] * mk + u1 * p[2] - u2 * p[1] + w1 * pd[2] - w2 * pd[1]
@@ -541,11 +567,14 @@ class AvoidField(JointField):
             np.array([o.parameters(0.0) for o in obstacles]).reshape(-1, NPARAM)
         )
         self._vel = np.zeros((len(obstacles), 3))
+        self._bounds = np.array(
+            [lower_bound(o.kind, p) for o, p in zip(obstacles, self._params, strict=True)]
+        )
+        self._bounds = self._bounds.reshape(-1, 6)
         self._moving = [i for i, o in enumerate(obstacles) if o.moving]
         K = self._owner.shape[0]
         self._P, self._H = np.empty((K, 3)), np.empty((K, len(obstacles)))
         self._HC = np.empty(len(obstacles))
-        self._Ms = np.empty((len(bodies), 4, 4))
         qi, vi, lo, hi = [], [], [], []
         if joint_limits:
             for j in range(1, model.njoints):
@@ -581,6 +610,7 @@ class AvoidField(JointField):
             o = self.obstacles[i]
             d, dd = o.displacement(self.time)
             self._params[i] = o._moved(d)
+            self._bounds[i] = lower_bound(o.kind, self._params[i])
             self._vel[i] = dd
 
     def task_field(self) -> TaskField | None:
@@ -588,12 +618,11 @@ class AvoidField(JointField):
         return self.field.task_field()
 
     # ------------------------------------------------------------------ the law
-    def _clearances(self, q: FloatArray) -> tuple[float, float]:
+    def _clearances(self, q: FloatArray, fast: bool = False) -> tuple[float, float]:
         data = self._data
         pin.forwardKinematics(self._model, data, q)
-        Ms, oMi = self._Ms, data.oMi
-        for b, j in enumerate(self._bodies):
-            Ms[b] = oMi[j].homogeneous
+        oMi = data.oMi.tolist()  # one list, then a 4x4 array per body: the cheapest reading measured
+        Ms = np.array([oMi[j].homogeneous for j in self._bodies])
         h = avoid_clearances(
             Ms,
             self._owner,
@@ -603,6 +632,8 @@ class AvoidField(JointField):
             self._params,
             self.margin,
             self.softness,
+            self._bounds,
+            self.influence if fast else np.inf,
             self._P,
             self._H,
             self._HC,
@@ -617,12 +648,13 @@ class AvoidField(JointField):
         farther than margin + influence from every obstacle and every joint
         farther than limit_margin + limit_influence from its limits.
         """
-        finite_point(self, q, "q")
-        finite_point(self, v, "v")
+        if not math.isfinite(q.dot(q) + v.dot(v)):  # one cheap test; the named error otherwise
+            finite_point(self, q, "q")
+            finite_point(self, v, "v")
         th0, be0 = joint_velocity(self.field, q, v)
         if self._moving:
             self._place()
-        h, hl = self._clearances(q)
+        h, hl = self._clearances(q, fast=True)
         if h >= self.influence and hl >= self.limit_influence:
             self.last_active = 0
             return th0, be0

@@ -144,6 +144,20 @@ def shape_distance(kind: int, P: FloatArray, x: FloatArray, grad: FloatArray, he
     return d - P[6]
 
 
+def lower_bound(kind: int, P: FloatArray) -> FloatArray:
+    """(c_b (3), r_b, s, r₀) with φ(x) ≥ s (‖x − c_b‖ − r_b) − r₀ everywhere: to skip far pairs cheaply.
+
+    Sphere and capsule: their bounding sphere (s = 1, r₀ = 0). Box: ‖·‖₃ ≥ 3^(−1/6) ‖·‖₂, and the
+    Euclidean distance to the core is at least ‖x − c‖ − ‖b_core‖, so s = 3^(−1/6), r_b = ‖b_core‖, r₀ = r.
+    """
+    if kind == SPHERE:
+        return np.array([P[0], P[1], P[2], P[3], 1.0, 0.0])
+    if kind == CAPSULE:
+        mid = 0.5 * (P[0:3] + P[3:6])
+        return np.array([*mid, 0.5 * float(np.linalg.norm(P[3:6] - P[0:3])) + P[6], 1.0, 0.0])
+    return np.array([P[0], P[1], P[2], float(np.linalg.norm(P[3:6])), 3.0 ** (-1.0 / 6.0), P[6]])
+
+
 def _point(x: Any, name: str) -> FloatArray:
     return vector(x, 3, name, "(3,) point in the world frame [m]")
 
