@@ -333,23 +333,14 @@ def avoid_correction(
     support: FloatArray,
     H: FloatArray,
     HC: FloatArray,
-    tau: float,
     kinds: Any,
     params: FloatArray,
     vel: FloatArray,
-    D: float,
-    gamma: float,
-    eps: float,
-    mu2: float,
-    kappa: float,
-    eps_t: float,
     Jt: FloatArray,
     dJt: FloatArray,
-    lam_t: float,
-    rho: float,
     vi: Any,
     HL: FloatArray,
-    DL: float,
+    opts: FloatArray,
     theta: FloatArray,
     beta: FloatArray,
 ) -> int:
@@ -362,7 +353,20 @@ def avoid_correction(
     J_p = J_v + J_ω × p (column-wise), ṗ = J_p v and J̇_p = J̇_v + J̇_ω × p + J_ω × ṗ;
     against obstacle j: h = φ_j(p) − r − margin, a = J_pᵀ∇φ,
     ḣ = ∇φ·(ṗ − ḋ_j), ȧ = J̇_pᵀ∇φ + J_pᵀ∇²φ (ṗ − ḋ_j). A joint limit: a = ±e_i.
+    opts = (τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits), the scalars in one array.
     """
+    tau, D, gamma, eps, mu2, kappa, eps_t, lam_t, rho, DL = (
+        opts[0],
+        opts[1],
+        opts[2],
+        opts[3],
+        opts[4],
+        opts[5],
+        opts[6],
+        opts[7],
+        opts[8],
+        opts[9],
+    )
     n = th0.shape[0]
     for i in range(n):
         theta[i] = th0[i]
@@ -598,6 +602,21 @@ class AvoidField(JointField):
                 )
         self._HL = np.empty(2 * len(lo))
         self.last_active = 0
+        # τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits: the push's scalars, one array (one argument)
+        self._opts = np.array(
+            [
+                self.softness,
+                influence,
+                rate,
+                smoothing,
+                1e-6,
+                tangent,
+                0.01,
+                1e-3,
+                self.task_weight,
+                limit_influence,
+            ]
+        )
 
     # ------------------------------------------------------------------ time
     def set_time(self, t: float) -> None:
@@ -681,23 +700,14 @@ class AvoidField(JointField):
             self._support,
             self._H,
             self._HC,
-            self.softness,
             self._kinds,
             self._params,
             self._vel,
-            self.influence,
-            self.rate,
-            self.smoothing,
-            1e-6,
-            self.tangent,
-            0.01,
             Jt,
             dJt,
-            1e-3,
-            rho,
             self._vi,
             self._HL,
-            self.limit_influence,
+            self._opts,
             theta,
             beta,
         )
