@@ -11,16 +11,6 @@ ARM = vfc.paper_arm()
 JF = vfc.fields.task_to_joint(vfc.fields.PaperCircle(), ARM)
 
 
-@pytest.fixture(scope="module")
-def panda():
-    return vfc.Robot.from_example_robot_data(
-        "panda",
-        ee_frame="panda_hand",
-        task_axes="xyz",
-        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-    )
-
-
 Q_REST = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 

@@ -17,16 +17,6 @@ Q0_PAPER = np.radians([45.0, 90.0])
 Q_REST = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 
-@pytest.fixture(scope="module")
-def panda():
-    return vfc.Robot.from_example_robot_data(
-        "panda",
-        ee_frame="panda_hand",
-        task_axes="xyz",
-        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-    )
-
-
 def _paper_run(field, duration):
     ctrl = vfc.control.RobustVFC(
         field, Mbar=np.diag([3.0, 0.2]), Kr=6.6, xi=0.01, sample_time=0.0025, torque_limits=ARM.torque_limits
