@@ -103,6 +103,14 @@ def _check_hardware_franka_adapter(out, tmp_path):
     assert math.isfinite(_numbers(dist.split(":", 1)[1])[0]), dist
 
 
+def _check_obstacles(out, tmp_path):
+    for name in ("paper arm, disc", "Panda, ball and box"):
+        line = next(line for line in out if line.startswith(name))
+        clear, margin, bare = _numbers(line.split(":", 1)[1])[:3]
+        assert clear >= margin / 2 and math.isfinite(bare), line  # clearance >= margin/2 with avoidance
+    assert "joints inside their limits: True" in out, out
+
+
 # script -> (extra arguments, check of its output lines)
 CHECKS = {
     "paper_arm.py": (["--html", "replay.html"], _check_paper_arm),
@@ -113,6 +121,7 @@ CHECKS = {
     "tool_axis.py": ([], _check_tool_axis),
     "compiled_field.py": (["--duration", "6"], _check_compiled_field),
     "hardware_franka_adapter.py": ([], _check_hardware_franka_adapter),  # the virtual arm: no SDK needed
+    "obstacles.py": ([], _check_obstacles),
 }
 DURATION = "2"  # [s] simulated time per run
 
