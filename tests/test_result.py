@@ -120,8 +120,9 @@ def test_reach_settle_and_lost():
     assert s["on_curve_fraction"] == pytest.approx(4 / 6)  # t = 0.5 … 1.0: 0.7, 0.8, 0.9, 1.0
     stay = synthetic(distance=np.array(REACH_STAY)).summary(transient=0.5)
     assert stay["lost"] is False and stay["time_to_reach"] == pytest.approx(0.2)
-    never = synthetic(distance=np.array(NEVER))
-    assert never.lost() is True and np.isnan(never.time_to_reach()) and np.isnan(never.settle_time())
+    never = synthetic(distance=np.array(NEVER))  # never within 2 mm, but within 5 cm from 0.4 s on
+    assert never.lost() is False and np.isnan(never.time_to_reach()) and np.isnan(never.settle_time())
+    assert never.lost(lost_distance=0.002) is True  # never within 2 mm
     assert never.summary(0.5)["on_curve_fraction"] == 0.0
     # ends off the curve: reached once, no settle time
     ends_off = synthetic(distance=np.array(REACH_STAY[:-1] + [0.003]))

@@ -18,9 +18,9 @@ from .exceptions import InputError, ResultFileError
 
 #: default transient [s] of :meth:`SimulationResult.summary` (or half the run, if shorter)
 DEFAULT_TRANSIENT = 5.0
-#: default distance [m] beyond which a run that had reached its curve has lost it: an arm that
-#: tracks with errors of a few cm (the paper's arm at ξ = 80 ms: 3 cm) has not; one that falls or
-#: flails has
+#: default distance [m] that counts as having the curve: a run never within it, or within it and
+#: later beyond it, has lost it. An arm that tracks with errors of a few cm (the paper's arm at
+#: ξ = 80 ms: 3 cm) has not; one that falls or flails has
 LOST_DISTANCE = 0.05
 #: the most bytes of arrays :meth:`SimulationResult.load` reads unless given ``max_bytes``
 MAX_LOAD_BYTES = 2**31
@@ -175,18 +175,26 @@ class SimulationResult:
     def lost(self, reach_tol: float = 2e-3, lost_distance: float = LOST_DISTANCE) -> bool | None:
         """Whether the run lost its curve (or point), judged on the distance [m].
 
-        Lost: never within ``reach_tol``, or within it and farther than
-        ``lost_distance`` at some later sample. None if the run has no curve
-        or point to be on. A diverged run that had a curve is lost.
+        Lost: never within ``lost_distance``, or within it and farther than
+        ``lost_distance`` at some later sample. A run that follows its curve a
+        centimetre off is not lost (it has not reached it within ``reach_tol``
+        either: :meth:`time_to_reach` and :meth:`settle_time` say that); one
+        that falls or flails is. None if the run has no curve or point to be
+        on. A diverged run that had a curve is lost.
+
+        Args:
+            reach_tol: "on the curve" [m]; only checked (``lost_distance`` must
+                not be below it).
+            lost_distance: the distance [m] that counts as having the curve.
         """
         reach_tol, lost_distance = _lost_args(reach_tol, lost_distance)
         d = self._distance_or_none()
         if d is None:
             return None if len(self) == 0 or not np.any(np.isfinite(self.distance)) else True
-        below = np.nonzero(d < reach_tol)[0]
-        if not len(below) or self.diverged:
+        near = np.nonzero(d < lost_distance)[0]
+        if not len(near) or self.diverged:
             return True
-        return bool(np.any(d[below[0] :] > lost_distance))
+        return bool(np.any(d[near[0] :] > lost_distance))
 
     def _transient(self, transient: float | None) -> float:
         """The transient [s]: finite, >= 0, and shorter than the run unless the run diverged."""
@@ -213,8 +221,9 @@ class SimulationResult:
                 end before it: its residual metrics are then NaN). Default:
                 5 s, or half the run if that is shorter.
             reach_tol: distance [m] that counts as "on the curve".
-            lost_distance: distance [m] beyond which a run that had reached
-                the curve counts as having lost it (>= ``reach_tol``; default 5 cm).
+            lost_distance: distance [m] that counts as having the curve: a run
+                never within it, or within it and later beyond it, is lost
+                (>= ``reach_tol``; default 5 cm).
 
         Returns:
             A flat dict:
@@ -228,8 +237,10 @@ class SimulationResult:
             - ``time_to_reach`` [s]: the *first* time within ``reach_tol``
               (the run may leave again); ``settle_time`` [s]: from when it
               stays within ``reach_tol`` to the end (NaN if it ends outside);
-            - ``lost``: never within ``reach_tol``, or within it and later
-              farther than ``lost_distance`` (None without a curve or point);
+            - ``lost``: never within ``lost_distance``, or within it and later
+              farther than it (None without a curve or point): a run a
+              centimetre off its curve is not lost, but neither reached
+              (``time_to_reach``) nor settled at a 2 mm ``reach_tol``;
             - ``saturation_fraction`` (share of samples with any joint
               saturated), ``peak_torque_{i}`` [N m];
             - ``diverged`` (numerical blow-up only: a run can lose the curve
