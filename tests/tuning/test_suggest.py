@@ -56,7 +56,13 @@ def test_flow_region_stops_at_rest_and_sees_the_limits(arm):
     reg = tuning.flow_region(arm, JointPointAttractor(far, 3.0), Q0, horizon=5.0, spread=0.0)
     assert reg.outside_limits > 0.3 and "outside the joint limits" in reg.describe()
     g = tuning.suggest_gains(arm, TS, JointPointAttractor(far, 3.0), Q0, horizon=5.0)
-    assert any("outside the joint limits" in n for n in g.notes)
+    (note,) = [n for n in g.notes if "leaves the joint limits" in n]
+    # it names the joint, where and when, and how much of the flow is outside
+    name = arm.model.names[2]
+    hi = arm.model.upperPositionLimit[1]
+    assert f"joint {name!r}" in note and f"limits [{arm.model.lowerPositionLimit[1]:.4g}, {hi:.4g}]" in note
+    assert f"{100 * g.region.outside_limits:.0f} % of the flow is outside them" in note
+    assert "outside the joint limits" in g.region.describe() and note in str(g)
 
 
 def test_joint_range_region(arm):
@@ -67,11 +73,12 @@ def test_joint_range_region(arm):
 
 
 # --------------------------------------------------------------------------- the gains
-def test_mbar_is_the_mean_inertia_on_the_flow(arm, paper_field, paper_gains):
+def test_mbar_is_the_harmonic_mean_inertia_on_the_flow(arm, paper_field, paper_gains):
     g = paper_gains
     reg = tuning.flow_region(arm, paper_field, Q0, seed=0)
     np.testing.assert_array_equal(g.region.path, reg.path)
-    np.testing.assert_allclose(g.Mbar, np.mean([arm.mass_matrix(q) for q in reg.path], axis=0), rtol=1e-12)
+    harmonic = np.linalg.inv(np.mean([np.linalg.inv(arm.mass_matrix(q)) for q in reg.path], axis=0))
+    np.testing.assert_allclose(g.Mbar, harmonic, rtol=1e-10)
     ev = _similar_eigs(arm, g.Mbar, reg.samples)
     assert float(g.lambda_min) == pytest.approx(ev[:, 0].min(), rel=1e-9)
     assert float(g.lambda_max) == pytest.approx(ev[:, -1].max(), rel=1e-9)
@@ -81,13 +88,16 @@ def test_mbar_is_the_mean_inertia_on_the_flow(arm, paper_field, paper_gains):
     assert circle.distance(arm.task_position(reg.path[-1])) < 2e-3
 
 
-def test_xi_keeps_the_margin_and_the_joint_range_bound(arm, paper_gains):
+def test_xi_keeps_the_margin_on_the_region(arm, paper_field, paper_gains):
     g = paper_gains
     assert float(g.min_xi) == pytest.approx(TS * float(g.lambda_max) / 2)
-    full = tuning.min_xi(arm, g.Mbar, TS)
-    assert float(g.min_xi_range) == pytest.approx(float(full))
-    assert g.xi == pytest.approx(max(4.0 * float(g.min_xi), float(full)))
-    assert g.xi >= float(full) and g.xi >= 4.0 * float(g.min_xi) - 1e-15
+    assert g.min_xi_range is None  # judged on the region, not the joint range
+    assert g.xi == pytest.approx(2.0 * float(g.min_xi))
+    # whole_range=True: also at least the bound over the whole joint range
+    wide = tuning.suggest_gains(arm, TS, paper_field, Q0, whole_range=True)
+    full = tuning.min_xi(arm, wide.Mbar, TS)
+    assert float(wide.min_xi_range) == pytest.approx(float(full))
+    assert wide.xi == pytest.approx(max(2.0 * float(wide.min_xi), float(full)))
     # a large margin makes ξ follow it; without the range bound only the margin counts
     big = tuning.suggest_gains(arm, TS, margin=30.0, samples=300)  # no field: the joint range
     assert big.xi == pytest.approx(30.0 * float(big.min_xi))
@@ -96,12 +106,12 @@ def test_xi_keeps_the_margin_and_the_joint_range_bound(arm, paper_gains):
 
 def test_kr_from_the_sample_rate_and_the_field(arm, paper_gains):
     g = paper_gains
-    assert g.Kr == pytest.approx(1.0 / (5.0 * g.xi))
+    assert g.Kr == pytest.approx(min(1.0 / (2.0 * g.xi), 10.0 * g.field_rate))
     assert 2.0 < g.field_rate < 5.0  # the circle's normal rate k0 (2 r0)² / ε = 3.2 1/s near the curve
     # a joint attractor K(q_d − q): Dϑ = −K I, so ω_f = K, and K_r <= 10 K
     slow = tuning.suggest_gains(arm, TS, JointPointAttractor([0.3, 0.9], 0.5), Q0, samples=300)
     assert slow.field_rate == pytest.approx(0.5, rel=1e-6)
-    assert slow.Kr == pytest.approx(min(1.0 / (5.0 * slow.xi), 10 * 0.5))
+    assert slow.Kr == pytest.approx(min(1.0 / (2.0 * slow.xi), 10 * 0.5))
     assert slow.Kr == pytest.approx(5.0) and "10 ω_f" in "\n".join(slow.reasons())
     # a separation of 10: K_r halves
     sep = tuning.suggest_gains(
@@ -147,7 +157,7 @@ def test_texts(paper_gains):
     assert "\n" not in line and line.startswith("GainSuggestion(Mbar=<2x2, diagonal [")
     assert f"xi={g.xi:.4g}" in line and f"Kr={g.Kr:.4g}" in line and "model_estimate=None" in line
     text = str(g)
-    for part in ("Why:", "Assumed:", "Lemma 1", "sufficient, not", "Boundary layer (22)", "4 × min_xi"):
+    for part in ("Why:", "Assumed:", "Lemma 1", "sufficient, not", "Boundary layer (22)", "2 × min_xi"):
         assert part in text, part
     kw = g.controller_kwargs()
     assert set(kw) == {"Mbar", "Kr", "xi", "sample_time", "model_estimate"} and kw["sample_time"] == TS

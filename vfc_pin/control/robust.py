@@ -202,8 +202,9 @@ class _ObserverVFC(Controller):
         if check_gains:
             from ..tuning.check import check_gains as _check_gains
 
-            # ξ against the sampling bound, M̄ against M(q), over the joint range of the field's
-            # robot: a GainWarning at the line that built the controller (stacklevel 4).
+            # ξ against the sampling bound, M̄ against M(q), on the region suggest_gains judged for
+            # this field (else the joint range of the field's robot): a GainWarning, naming the
+            # region, at the line that built the controller (stacklevel 4).
             _check_gains(self, stacklevel=4)
 
     # ----------------------------------------------------------------- the state, as a public attribute
@@ -335,10 +336,12 @@ class RobustVFC(_ObserverVFC):
         model_estimate: optional Robot whose g and C give φ̄ (default φ̄ = 0).
         arw_gain: optional G_ARW [1/s], scalar, (nv,) or SPD (nv, nv) (needs torque_limits).
         anti_windup: feed the applied torque to the observer (default True).
-        check_gains: check ξ and M̄ against the robot's inertia over its joint range
-            (:func:`vfc_pin.tuning.check_gains`) and emit a
-            :class:`~vfc_pin.tuning.GainWarning` for ξ below the sampling bound
-            min_xi or an M̄ far below M(q) (default True; the field's robot, else
+        check_gains: check ξ and M̄ against the robot's inertia
+            (:func:`vfc_pin.tuning.check_gains`) on the region
+            :func:`~vfc_pin.tuning.suggest_gains` judged for this field (else
+            over the joint range) and emit a :class:`~vfc_pin.tuning.GainWarning`,
+            naming that region, for ξ below the sampling bound min_xi or an M̄
+            far below M(q) (default True; the field's robot, else
             ``model_estimate``, gives M(q); a callable M̄ is not checked).
 
     Raises:

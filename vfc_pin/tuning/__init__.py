@@ -4,8 +4,10 @@ Equation numbers are the paper's ("A Robust Velocity Field Control"):
 
 - :func:`suggest_gains` gives M̄, K_r, ξ and whether φ̄ needs a model, for
   any arm, from the inertia the field's flow meets, the sample rate and the
-  field's own rates, with the reasons; :func:`check_gains` warns about gains
-  the sampled controller will not run well with.
+  field's own rates, with the reasons, judged on the region the arm visits
+  (:func:`flow_region`); :func:`check_gains` warns about gains the sampled
+  controller will not run well with, on the same region with the same
+  criteria; :func:`check_region` says whether a closed-loop run left it.
 - :func:`pi_gains` gives K_P, K_I of the PI form (13)–(15).
 - :func:`pid_gains` (and :func:`pid_offset`) give the linear PID that the
   robust controller equals for a joint point attractor (Remarks 3, 6 and 11).
@@ -29,7 +31,7 @@ search (:mod:`vfc_pin.tuning._search`); results that are extrema are
 
 from ._search import DEFAULT_REFINE, DEFAULT_SAMPLES, Lemma1Result, MbarLike, WorstCase  # noqa: F401
 from .bounds import MbarSuggestion, boundary_layer_rate, lemma1_alpha, min_xi, suggest_mbar
-from .check import GainCheck, GainWarning, check_gains
+from .check import GainCheck, GainWarning, RegionCheck, check_gains, check_region
 from .pi import PIDGains, pi_gains, pid_gains, pid_offset
 from .region import Region, flow_region, joint_range_region
 from .suggest import GainSuggestion, suggest_gains
@@ -43,9 +45,11 @@ __all__ = [
     "MbarSuggestion",
     "PIDGains",
     "Region",
+    "RegionCheck",
     "WorstCase",
     "boundary_layer_rate",
     "check_gains",
+    "check_region",
     "flow_region",
     "joint_range_region",
     "lemma1_alpha",

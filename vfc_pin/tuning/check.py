@@ -13,7 +13,7 @@ from .._checks import FloatArray, gain_matrix, positive_scalar
 from ..exceptions import InputError
 from ..robot import Robot
 from ._search import WorstCase, _check_int, _MbarStack, _Search, _similar_eigs
-from .region import flow_region, joint_range_region
+from .region import flow_region, joint_range_region, remembered_region
 
 #: random configurations of the joint range a check uses by default (cheap enough for a constructor)
 CHECK_SAMPLES = 256
@@ -53,7 +53,7 @@ class GainCheck:
         min_xi: T_s max λ_max(M⁻¹M̄)/2 over the region [s] (None if not checked).
         lambda_min: min over the region of λ_min(M⁻¹M̄) (None if not checked).
         lambda_min_median: the median over the region of λ_min(M⁻¹M̄) (NaN if not checked).
-        region: what was sampled, or why nothing was checked.
+        region: where it was judged (the words the messages use), or why nothing was checked.
         messages: one sentence per problem found (empty: none).
     """
 
@@ -91,6 +91,48 @@ def _range_lambdas(robot: Robot, samples: int, seed: int, Mbar: FloatArray) -> _
     return cache.lambdas[mkey]
 
 
+def judge(
+    search: _Search, Mbar: FloatArray, xi: float, sample_time: float, where: str, region: str = ""
+) -> GainCheck:
+    """The one judgement of (ξ, M̄) at T_s over a search's configurations; ``where`` names them.
+
+    Used by :func:`check_gains` (the controllers' constructors) and by
+    :func:`~vfc_pin.tuning.suggest_gains` on its own gains, so that both
+    apply the same criteria (see :func:`check_gains`) to the same region.
+    ``region`` describes the configurations for :attr:`GainCheck.region`
+    (default: ``where``).
+    """
+    return _judge_lambdas(*_lambdas(search, Mbar), xi, sample_time, where, region or where)
+
+
+def _judge_lambdas(
+    lam_hi: WorstCase,
+    lam_lo: WorstCase,
+    median: float,
+    xi: float,
+    sample_time: float,
+    where: str,
+    region: str,
+) -> GainCheck:
+    """The criteria of :func:`judge` on the λ of M⁻¹M̄ over a region (see :func:`check_gains`)."""
+    bound = WorstCase(sample_time * float(lam_hi) / 2.0, lam_hi.q_worst, lam_hi.angles_worst)
+    messages = []
+    if xi < float(bound):
+        messages.append(
+            f"xi = {1e3 * xi:.4g} ms is below the sampling bound min_xi = T_s λ_max(M⁻¹M̄)/2 = "
+            f"{1e3 * float(bound):.4g} ms {where} (largest at q = {np.round(bound.q_worst, 3).tolist()}): "
+            "the sampled observer is unstable there; raise xi, or see vfc_pin.tuning.suggest_gains"
+        )
+    if median < 1.0 / FAR:
+        messages.append(
+            f"Mbar is far below the inertia {where}: the median of λ_min(M⁻¹M̄) is {median:.3g} "
+            f"(smallest {float(lam_lo):.3g}), so the observer and the velocity loop run about "
+            f"{1.0 / median:.0f} times slower than designed in some direction and gravity pulls the arm "
+            "off; see vfc_pin.tuning.suggest_gains"
+        )
+    return GainCheck(xi, bound, lam_lo, median, region, tuple(messages))
+
+
 def check_gains(
     controller: Any,
     q0: Any = None,
@@ -104,9 +146,17 @@ def check_gains(
 ) -> GainCheck:
     """Check a robust controller's ξ and M̄ against the inertia of its robot; warn about problems.
 
-    Two checks, on the flow of the controller's field from ``q0`` (see
-    :func:`vfc_pin.tuning.region.flow_region`) or, without ``q0``, on
-    ``samples`` random configurations of the joint range:
+    Two checks, on a region of configurations that the message names:
+
+    - with ``q0``: the flow of the controller's field from ``q0`` (see
+      :func:`vfc_pin.tuning.region.flow_region`);
+    - else, if :func:`~vfc_pin.tuning.suggest_gains` judged gains for this
+      field: the region it judged (its flow from its ``q0``, and any states
+      its closed-loop check added), so that the tuner's gains are judged
+      where the tuner judged them;
+    - else ``samples`` random configurations of the joint range.
+
+    The criteria (:func:`judge`, shared with ``suggest_gains``):
 
     - **ξ below the sampling bound**: ξ < min_xi = T_s max λ_max(M⁻¹M̄)/2
       (:func:`~vfc_pin.tuning.min_xi`), where the Euler-sampled observer's
@@ -128,8 +178,9 @@ def check_gains(
     Args:
         controller: a :class:`~vfc_pin.control.RobustVFC` or ``PIVFC`` (anything
             with ``Mbar``, ``xi``, ``sample_time`` and ``field``).
-        q0: start of the field's flow (nq,); None: the joint range.
-        samples: random configurations of the joint range (without ``q0``).
+        q0: start of the field's flow (nq,); None: the tuner's region for this
+            field, else the joint range.
+        samples: random configurations of the joint range.
         seed: their seed (int >= 0).
         horizon: flow time [s] (with ``q0``).
         spread: neighbours of the flow within ±spread [rad] (with ``q0``).
@@ -137,7 +188,7 @@ def check_gains(
         stacklevel: passed to :func:`warnings.warn` (2: the caller's line).
 
     Returns:
-        GainCheck with the numbers and the messages.
+        GainCheck with the numbers, the region judged and the messages.
 
     Raises:
         InputError: ``controller`` has no ξ/M̄/T_s, or a bad argument.
@@ -170,34 +221,132 @@ def check_gains(
     Ts = positive_scalar(controller.sample_time, "sample_time", "s")
     Mbar: FloatArray = np.asarray(controller.Mbar, dtype=float)
     Mbar = gain_matrix(Mbar, robot.nv, "Mbar")
-    if q0 is None:
-        lam_hi, lam_lo, median = _range_lambdas(robot, samples, seed, Mbar)
-        where = "over the joint range"
-        region = f"{samples} random configurations within the joint limits"
+    kept = remembered_region(field, robot) if q0 is None else None
+    if q0 is not None or kept is not None:
+        reg = kept if kept is not None else flow_region(robot, field, q0, horizon, spread, seed=seed)
+        origin = "the region suggest_gains judged for this field" if kept is not None else "the region"
+        text = reg.describe()
+        res = judge(_Search.over(robot, reg.samples), Mbar, xi, Ts, f"on {origin}: {text}", text)
     else:
-        reg = flow_region(robot, field, q0, horizon, spread, seed=seed)
-        lam_hi, lam_lo, median = _lambdas(_Search.over(robot, reg.samples), Mbar)
-        where = "on the field's flow from q0"
-        region = reg.describe()
-    bound = WorstCase(Ts * float(lam_hi) / 2.0, lam_hi.q_worst, lam_hi.angles_worst)
-    messages = []
-    if xi < float(bound):
-        messages.append(
-            f"xi = {1e3 * xi:.4g} ms is below the sampling bound min_xi = T_s λ_max(M⁻¹M̄)/2 = "
-            f"{1e3 * float(bound):.4g} ms {where} (largest at q = {np.round(bound.q_worst, 3).tolist()}): "
-            "the sampled observer is unstable there; raise xi, or see vfc_pin.tuning.suggest_gains"
-        )
-    if median < 1.0 / FAR:
-        messages.append(
-            f"Mbar is far below the inertia {where}: the median of λ_min(M⁻¹M̄) is {median:.3g} "
-            f"(smallest {float(lam_lo):.3g}), so the observer and the velocity loop run about "
-            f"{1.0 / median:.0f} times slower than designed in some direction and gravity pulls the arm "
-            "off; see vfc_pin.tuning.suggest_gains"
-        )
+        lam_hi, lam_lo, median = _range_lambdas(robot, samples, seed, Mbar)
+        text = f"{samples} random configurations within the joint limits"
+        res = _judge_lambdas(lam_hi, lam_lo, median, xi, Ts, f"over the joint range ({text})", text)
     if warn:
-        for m in messages:
+        for m in res.messages:
             warnings.warn(m, GainWarning, stacklevel=stacklevel)
-    return GainCheck(xi, bound, lam_lo, median, region, tuple(messages))
+    return res
 
 
-__all__ = ["CHECK_SAMPLES", "GainCheck", "GainWarning", "check_gains"]
+__all__ = ["CHECK_SAMPLES", "GainCheck", "GainWarning", "check_gains", "judge"]
+
+
+#: states of a run at most examined by :func:`check_region` (evenly spaced)
+REGION_CHECK_STATES = 200
+
+
+@dataclass(frozen=True)
+class RegionCheck:
+    """What :func:`check_region` found on a closed-loop run.
+
+    Attributes:
+        left_time: first time [s] the run was farther than the region's spread
+            from every configuration of the region (NaN if it never was).
+        left_q: the state q (nq,) at that time (empty if it never left).
+        offset: how far [rad] (∞-norm of the joint offset) that state is from the region.
+        min_xi: T_s max λ_max(M⁻¹M̄)/2 over the run's states [s], with where.
+        messages: one sentence per problem (empty: none).
+    """
+
+    left_time: float
+    left_q: FloatArray
+    offset: float
+    min_xi: WorstCase
+    messages: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        """The run stayed where its gains were judged, and ξ is above the bound on every state it visited."""
+        return not self.messages
+
+
+def check_region(
+    result: Any, gains: Any, *, states: int = REGION_CHECK_STATES, warn: bool = True, stacklevel: int = 2
+) -> RegionCheck:
+    """Whether a closed-loop run stayed in the region its gains were judged on; one warning if not.
+
+    ``gains`` is a :class:`~vfc_pin.tuning.GainSuggestion` (its region, M̄,
+    ξ and T_s). Up to ``states`` evenly spaced states of the run are compared
+    with the region's configurations: the first farther than the region's
+    spread from all of them is named (time and q), and the sampling bound
+    min_xi = T_s λ_max(M⁻¹M̄)/2 is evaluated on the visited states. At most
+    one :class:`GainWarning` is emitted per call, naming the state; it says
+    whether ξ still clears the bound there. ``suggest_gains(..., check=True)``
+    runs the same check on a simulation of its own and re-judges the gains
+    with the visited states included.
+
+    Args:
+        result: a :class:`~vfc_pin.SimulationResult` of the controller built
+            with these gains.
+        gains: the :class:`~vfc_pin.tuning.GainSuggestion` it was built with.
+        states: states of the run examined, >= 1.
+        warn: emit the warning.
+        stacklevel: passed to :func:`warnings.warn`.
+
+    Returns:
+        RegionCheck.
+
+    Raises:
+        InputError: ``result`` or ``gains`` of the wrong kind or size.
+    """
+    from ..result import SimulationResult  # the result module imports nothing of the tuning
+
+    if not isinstance(result, SimulationResult):
+        raise InputError(f"result must be a vfc_pin.SimulationResult, got {type(result).__name__}", "result")
+    region, robot = getattr(gains, "region", None), getattr(gains, "robot", None)
+    if region is None or not isinstance(robot, Robot) or not hasattr(gains, "Mbar"):
+        raise InputError(
+            f"gains must be a vfc_pin.tuning.GainSuggestion, got {type(gains).__name__}", "gains"
+        )
+    if result.nq != robot.nq:
+        raise InputError(f"result has nq = {result.nq}, but the gains' robot has nq = {robot.nq}", "result")
+    states = _check_int(states, "states", 1)
+    stacklevel = _check_int(stacklevel, "stacklevel", 1)
+    idx = np.unique(np.linspace(0, len(result) - 1, states).astype(int))
+    Q, T = result.q[idx], result.t[idx]
+    Q = Q[np.all(np.isfinite(Q), axis=1)]
+    search = _Search.over(robot, Q)
+    lam = search.extremum(_similar_eigs(_MbarStack(gains.Mbar, robot.nv), -1), maximize=True)
+    bound = WorstCase(gains.sample_time * float(lam) / 2.0, lam.q_worst, lam.angles_worst)
+    tol = max(region.spread, 1e-3) * (1.0 + 1e-9)
+    left_t, left_q, offset = float("nan"), np.zeros(0), 0.0
+    for t, q in zip(T, Q, strict=False):
+        off = region.distance(robot, q)
+        if off > tol:
+            left_t, left_q, offset = float(t), q.copy(), off
+            break
+    messages = []
+    if np.isfinite(left_t):
+        verdict = (
+            f"ξ = {1e3 * gains.xi:.4g} ms still clears the sampling bound on the run's states "
+            f"({1e3 * float(bound):.4g} ms)"
+            if gains.xi >= float(bound)
+            else f"ξ = {1e3 * gains.xi:.4g} ms is below the sampling bound on the run's states, "
+            f"{1e3 * float(bound):.4g} ms at q = {np.round(bound.q_worst, 3).tolist()}: re-tune with "
+            "suggest_gains(..., check=True)"
+        )
+        messages.append(
+            f"the arm left the region its gains were judged on at t = {left_t:.3g} s, "
+            f"q = {np.round(left_q, 3).tolist()} ({offset:.3g} rad from the nearest configuration of "
+            f"{region.describe()}); {verdict}"
+        )
+    elif gains.xi < float(bound):
+        messages.append(
+            f"ξ = {1e3 * gains.xi:.4g} ms is below the sampling bound on the run's states, "
+            f"{1e3 * float(bound):.4g} ms at q = {np.round(bound.q_worst, 3).tolist()}"
+        )
+    if warn and messages:
+        warnings.warn(messages[0], GainWarning, stacklevel=stacklevel)
+    return RegionCheck(left_t, left_q, offset, bound, tuple(messages))
+
+
+__all__ += ["RegionCheck", "check_region"]

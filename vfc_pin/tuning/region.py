@@ -12,7 +12,8 @@ configurations within the limits).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import weakref
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,7 +46,9 @@ class Region:
         q0: the flow's start (nq,), or None.
         flow_time: time of flow covered [s] (0 for the joint range).
         spread: half-width of the neighbours' box [rad] (0 for the joint range).
-        outside_limits: share of the path's points outside the joint limits.
+        outside_limits: share of the path's points (and visited states) outside the joint limits.
+        visited: closed-loop states added to the samples (``with_states``), 0 if none.
+        visited_text: what those states are ("" if none).
     """
 
     path: FloatArray
@@ -55,6 +58,8 @@ class Region:
     flow_time: float
     spread: float
     outside_limits: float
+    visited: int = 0
+    visited_text: str = ""
 
     def describe(self) -> str:
         """One line: what was sampled."""
@@ -63,10 +68,52 @@ class Region:
                 f"the flow of the field from q0 over {self.flow_time:g} s ({len(self.path)} points) "
                 f"and a neighbour of each within ±{self.spread:g} rad"
             )
+            if self.visited:
+                text += f", and {self.visited} states {self.visited_text}"
             if self.outside_limits > 0:
                 text += f"; {100 * self.outside_limits:.0f} % of the flow is outside the joint limits"
             return text
         return f"{len(self.samples)} random configurations within the joint limits"
+
+    def with_states(self, robot: Robot, Q: FloatArray, what: str) -> Region:
+        """This region and the configurations Q (k, nq) the closed loop visited (``what`` says which)."""
+        Q = np.asarray(Q, dtype=float)
+        return replace(
+            self,
+            samples=np.vstack([self.samples, Q]),
+            visited=self.visited + len(Q),
+            visited_text=what,
+            outside_limits=max(self.outside_limits, _outside(robot, Q)),
+        )
+
+    def distance(self, robot: Robot, q: FloatArray) -> float:
+        """Largest joint offset [rad] from q to the nearest configuration of the region (∞-norm)."""
+        dq = np.stack([robot.difference(p, q) for p in self.samples])
+        return float(np.min(np.max(np.abs(dq), axis=1)))
+
+
+# The region suggest_gains judged for a field, kept with the field (weakly) so that the
+# constructor's check judges the same configurations (one judgement of gains).
+_REGIONS: weakref.WeakKeyDictionary[Any, tuple[Robot, Region]] = weakref.WeakKeyDictionary()
+
+
+def remember_region(field: Any, robot: Robot, region: Region) -> None:
+    """Keep ``region`` as the one gains for ``field`` on ``robot`` were judged on."""
+    try:
+        _REGIONS[field] = (robot, region)
+    except TypeError:  # a field that cannot be weakly referenced: nothing kept
+        pass
+
+
+def remembered_region(field: Any, robot: Robot) -> Region | None:
+    """The region last judged for ``field`` on a robot of ``robot``'s size, or None."""
+    try:
+        kept = _REGIONS.get(field)
+    except TypeError:
+        return None
+    if kept is None or (kept[0].nq, kept[0].nv) != (robot.nq, robot.nv):
+        return None
+    return kept[1]
 
 
 def check_field(field: Any, robot: Robot) -> JointField:
@@ -174,4 +221,4 @@ def joint_range_region(robot: Robot, samples: int = 2000, seed: Any = 0) -> Regi
     )
 
 
-__all__ = ["Region", "flow_region", "joint_range_region"]
+__all__ = ["Region", "flow_region", "joint_range_region", "remember_region", "remembered_region"]

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, gain_matrix, positive_scalar
+from .._checks import FloatArray, flag, gain_matrix, positive_scalar
 from ..exceptions import InputError, ShapeError
 from ..fields.base import JointField
 from ..robot import Robot
@@ -22,7 +22,8 @@ from ._search import (
     _similar_eigs,
 )
 from .bounds import min_xi
-from .region import Region, check_field, flow_region, joint_range_region
+from .check import check_region, judge
+from .region import Region, check_field, flow_region, joint_range_region, remember_region
 
 #: points of the flow where the field's rate is evaluated (nv directional rates each)
 _RATE_POINTS = 40
@@ -59,6 +60,9 @@ class GainSuggestion:
         region: where all of the above was evaluated.
         assumptions: what the recipe took for granted.
         notes: things worth knowing about these gains (empty if none).
+        refinement: what the closed-loop check (``check=True``) changed and why,
+            and what it measured (empty without it).
+        robot: the robot the gains were derived for.
     """
 
     Mbar: FloatArray
@@ -80,6 +84,8 @@ class GainSuggestion:
     region: Region
     assumptions: tuple[str, ...]
     notes: tuple[str, ...]
+    refinement: tuple[str, ...] = ()
+    robot: Robot | None = None
     _how: tuple[str, str, str] = ("", "", "")
 
     def controller_kwargs(self) -> dict[str, Any]:
@@ -137,6 +143,8 @@ class GainSuggestion:
         ]
         if self.notes:
             lines += ["Notes:", *(f"  - {n}" for n in self.notes)]
+        if self.refinement:
+            lines += ["Closed-loop check:", *(f"  - {r}" for r in self.refinement)]
         return "\n".join(lines)
 
     def __repr__(self) -> str:
@@ -253,19 +261,21 @@ def suggest_gains(
     field: JointField | None = None,
     q0: Any = None,
     *,
-    margin: float = 4.0,
-    separation: float = 5.0,
+    margin: float = 2.0,
+    separation: float = 2.0,
     field_factor: float = 10.0,
     horizon: float = 20.0,
     spread: float = 0.1,
     sag_tolerance: float = 5e-3,
     torque_limits: Any = None,
-    whole_range: bool = True,
+    whole_range: bool = False,
     Mbar: Any = None,
     xi: float | None = None,
     Kr: Any = None,
     samples: int = DEFAULT_SAMPLES,
     seed: Any = 0,
+    check: bool = False,
+    check_duration: float = 3.0,
 ) -> GainSuggestion:
     """M̄, K_r, ξ and whether φ̄ needs a model, for the robust VFC (11)–(12) of any arm.
 
@@ -274,20 +284,31 @@ def suggest_gains(
     neighbour of each point within ±``spread`` rad; without a field, the whole
     joint range):
 
-    1. **M̄** = the mean of M(q) over the flow's points: a full symmetric
-       matrix (the joints of a serial arm are coupled). What matters is
-       λ(M⁻¹M̄) near 1 where the arm goes: the loop's poles (13)–(15) are
-       λ/ξ and λK_r instead of 1/ξ and K_r.
+    1. **M̄** = (mean of M(q)⁻¹)⁻¹ over the flow's points, the harmonic
+       mean: a full symmetric matrix (the joints of a serial arm are
+       coupled). What matters is λ(M⁻¹M̄) where the arm goes: the loop's
+       poles (13)–(15) are λ/ξ and λK_r instead of 1/ξ and K_r, and the
+       largest λ sets the sampling bound on ξ below. Averaging the mobility
+       M⁻¹ rather than M keeps that largest λ small (the light wrist joints,
+       whose inertia an arithmetic mean over-estimates, no longer set ξ);
+       on an xArm7 holding a full orientation at 500 Hz it takes the
+       orientation error from 13° to 2.9° (8 s runs, ``benchmarks/validation_matrix.py``'s plant).
     2. **ξ** = ``margin`` × min_xi on the region, where min_xi =
        T_s max λ_max(M⁻¹M̄)/2 is the sampling bound of the Euler observer's
-       fast mode (:func:`~vfc_pin.tuning.min_xi`); with ``whole_range`` also
-       at least min_xi over the whole joint range, so that no configuration
-       the arm can reach makes the sampled observer unstable (and
-       :func:`~vfc_pin.tuning.check_gains` finds nothing to warn about).
+       fast mode (:func:`~vfc_pin.tuning.min_xi`), judged where the arm goes,
+       not over the whole joint box (there the bound is set by postures the
+       field never visits: 114 ms instead of 4 × 4.5 ms on an xArm7 at
+       500 Hz). With ``whole_range`` ξ is also at least min_xi over the whole
+       joint range. If the closed loop leaves the region,
+       :func:`~vfc_pin.tuning.check_region` says so (one warning naming the
+       state); ``check=True`` simulates a few seconds on the model and
+       re-judges the gains where the arm went (``refinement`` says what
+       changed and why).
     3. **K_r** = 1/(``separation`` ξ): the velocity loop as fast as the
        sample rate allows while the observer stays ``separation`` times
        faster; but no more than ``field_factor`` × ω_f, the field's own
-       fastest rate (largest |eigenvalue| of Dϑ on the flow): a faster
+       fastest rate (largest |eigenvalue| of Dϑ on the flow; for a pose
+       field the orientation's rates are in Dϑ and count too): a faster
        loop gains nothing the field asks for. A note says when K_r < 2 ω_f.
     4. **φ̄**: the observer rejects gravity as it rejects any disturbance,
        but from rest it first lets it deflect the arm, by
@@ -297,6 +318,11 @@ def suggest_gains(
        ``model_estimate`` is the robot itself (φ̄ = ĝ + Ĉq̇ from its model);
        otherwise None. The share of the torque limits that gravity needs is
        reported; above 100 % a note says no gains can hold the arm there.
+
+    The controller's constructor judges gains on the region this function
+    judged for the same field (:func:`~vfc_pin.tuning.check_gains`, the same
+    criteria), so the gains suggested here never make it warn; a given ξ or
+    M̄ that fails those criteria gets a note here and the same warning there.
 
     **Why not Lemma 1's scalar.** Lemma 1 (α = max ‖M⁻¹M̄ − I‖₂ < 1) is
     sufficient, not necessary, for the boundary layer (22); that layer is
@@ -331,8 +357,9 @@ def suggest_gains(
             ``task_to_joint(circle, robot, nullspace=...)``; None: the region
             is the whole joint range.
         q0: the start of the flow (nq,); default the robot's neutral configuration.
-        margin: ξ / min_xi kept on the region, >= 1.
-        separation: 1 / (K_r ξ), > 0.
+        margin: ξ / min_xi kept on the region, >= 1 (default 2: the worst
+            configuration's fast mode is deadbeat, none is faster).
+        separation: 1 / (K_r ξ), > 0 (default 2).
         field_factor: K_r <= field_factor × ω_f, > 0.
         horizon: flow time [s] covered by the region (approach and a lap).
         spread: neighbours of the flow within ±spread [rad] per joint.
@@ -344,6 +371,10 @@ def suggest_gains(
         Kr: a given K_r [1/s] (scalar or SPD); None: derived.
         samples: random configurations of the joint range (for ``whole_range``, or without a field).
         seed: seed (int >= 0) or ``numpy.random.Generator``.
+        check: simulate the closed loop on the model (its friction, the torque
+            limits, backward differences) and re-judge the gains where it went
+            (needs a field).
+        check_duration: seconds [s] of each closed-loop check.
 
     Returns:
         GainSuggestion with ``Mbar``, ``Kr``, ``xi``, ``model_estimate`` and the reasons.
@@ -361,8 +392,9 @@ def suggest_gains(
     separation = positive_scalar(separation, "separation")
     field_factor = positive_scalar(field_factor, "field_factor")
     sag_tolerance = positive_scalar(sag_tolerance, "sag_tolerance", "m")
+    check = flag(check, "check")
+    check_duration = positive_scalar(check_duration, "check_duration", "s")
     limits = _limits(torque_limits, robot)
-    n = robot.nv
     assumptions: list[str] = []
     notes: list[str] = []
 
@@ -371,6 +403,8 @@ def suggest_gains(
         if q0 is not None:
             robot.check_q(q0, "q0")
             assumptions.append("q0 is not used without a field")
+        if check:
+            raise InputError("check=True needs a field (the closed loop to simulate)", "check")
         region = joint_range_region(robot, samples, seed)
         assumptions.append("no field: M(q) is judged over the whole joint range")
     else:
@@ -383,18 +417,71 @@ def suggest_gains(
             "the arm stays near the field's flow from q0 (the ideal loop, e_r = 0, follows it exactly)"
         )
         if region.outside_limits > 0:
-            notes.append(
-                f"{100 * region.outside_limits:.0f} % of the field's flow from q0 is outside the joint "
-                "limits: the field does not know them"
-            )
+            notes.append(_limits_note(robot, region))
+    args = _Args(robot, Ts, field, margin, separation, field_factor, sag_tolerance, limits, samples, seed)
+    g = _derive(args, region, whole_range, Mbar, xi, Kr, assumptions, notes, ())
+    if check:
+        assert field is not None
+        g = _refine(args, g, check_duration, whole_range, Mbar, xi, Kr)
+    if field is not None:
+        remember_region(field, robot, g.region)
+    return g
+
+
+@dataclass(frozen=True)
+class _Args:
+    """The checked arguments of :func:`suggest_gains` that every derivation uses."""
+
+    robot: Robot
+    Ts: float
+    field: JointField | None
+    margin: float
+    separation: float
+    field_factor: float
+    sag_tolerance: float
+    limits: FloatArray
+    samples: Any
+    seed: Any
+
+
+def _limits_note(robot: Robot, region: Region) -> str:
+    """Which joint the flow takes out of its limits first, when, and how much of the flow is out."""
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    out = (region.path < lo - 1e-9) | (region.path > hi + 1e-9)
+    k = int(np.argmax(np.any(out, axis=1)))
+    i = int(np.argmax(out[k]))
+    t = region.flow_time * k / max(len(region.path) - 1, 1)
+    name = robot.model.names[int(np.searchsorted(robot.model.idx_qs.tolist(), i, side="right")) - 1]
+    return (
+        f"the field's flow from q0 leaves the joint limits: joint {name!r} at q = {region.path[k][i]:.4g} "
+        f"(limits [{lo[i]:.4g}, {hi[i]:.4g}]) after {t:.3g} s of flow; {100 * region.outside_limits:.0f} % "
+        "of the flow is outside them. The field does not know the limits (vfc_pin.fields.avoid(..., "
+        "joint_limits=True) adds them); the gains are judged on the flow all the same"
+    )
+
+
+def _derive(
+    a: _Args,
+    region: Region,
+    whole_range: bool,
+    Mbar: Any,
+    xi: Any,
+    Kr: Any,
+    assumptions: list[str],
+    notes: list[str],
+    refinement: tuple[str, ...],
+) -> GainSuggestion:
+    """The gains on ``region`` (the recipe of :func:`suggest_gains`, steps 1-4)."""
+    robot, Ts, field, n = a.robot, a.Ts, a.field, a.robot.nv
+    notes = list(notes)
     search = _Search.over(robot, region.samples)
     k = len(region.path)
 
     # -- M̄
     if Mbar is None:
-        Mb = search.Ms[:k].mean(axis=0)
+        Mb = np.linalg.inv(np.linalg.inv(search.Ms[:k]).mean(axis=0))  # the harmonic mean
         Mb = 0.5 * (Mb + Mb.T)
-        how_m = f"= the mean of M(q) over the {k} points of the {region.kind}"
+        how_m = f"= (mean of M(q)⁻¹)⁻¹, the harmonic mean over the {k} points of the {region.kind}"
     else:
         Mb = gain_matrix(Mbar, n, "Mbar")
         how_m = "given"
@@ -404,12 +491,12 @@ def suggest_gains(
     alpha = search.extremum(_lemma1_norm(stack), maximize=True, cls=Lemma1Result)
     assert isinstance(alpha, Lemma1Result)
     bound = WorstCase(Ts * float(lam_hi) / 2.0, lam_hi.q_worst, lam_hi.angles_worst)
-    bound_range = min_xi(robot, Mb, Ts, samples=samples, seed=seed) if whole_range else None
+    bound_range = min_xi(robot, Mb, Ts, samples=a.samples, seed=a.seed) if whole_range else None
 
     # -- ξ and K_r
-    xi_v, how_xi = _choose_xi(xi, margin, bound, bound_range, region.kind, notes)
+    xi_v, how_xi = _choose_xi(xi, a.margin, bound, bound_range, region.kind, notes)
     omega = _field_rate(field, region.path) if field is not None else WorstCase(float("nan"))
-    kr, kr_min, how_kr = _choose_kr(Kr, n, xi_v, separation, field_factor, float(omega))
+    kr, kr_min, how_kr = _choose_kr(Kr, n, xi_v, a.separation, a.field_factor, float(omega))
     if field is not None and kr_min < 2.0 * float(omega):
         notes.append(
             f"K_r = {kr_min:.3g} 1/s is less than twice the field's fastest rate "
@@ -424,14 +511,18 @@ def suggest_gains(
         )
 
     # -- φ̄
-    sag, load = _gravity(robot, region.path, Mb, xi_v, kr_min, limits)
-    model_estimate = robot if float(sag) > sag_tolerance else None
+    sag, load = _gravity(robot, region.path, Mb, xi_v, kr_min, a.limits)
+    model_estimate = robot if float(sag) > a.sag_tolerance else None
     if float(load) > 1.0:
         notes.append(
             f"gravity alone needs {100 * float(load):.0f} % of a joint's torque limit at "
             f"q = {np.round(load.q_worst, 3).tolist()}: no gains can hold the arm there"
         )
-    assumptions += [
+    # -- the judgement the controller's constructor makes, on the same region (given gains may fail it)
+    verdict = judge(search, Mb, xi_v, Ts, f"on the region ({region.describe()})")
+    notes += [f"{m} (the controller's constructor will warn the same)" for m in verdict.messages]
+    assumptions = [
+        *assumptions,
         "M(q) and g(q) of the robot's model; friction and payload are left to the observer",
         "the sampling bound min_xi is the frozen-q explicit Euler observer's: necessary, not sufficient",
     ]
@@ -441,8 +532,8 @@ def suggest_gains(
         xi=xi_v,
         model_estimate=model_estimate,
         sample_time=Ts,
-        margin=margin,
-        separation=separation,
+        margin=a.margin,
+        separation=a.separation,
         min_xi=bound,
         min_xi_range=bound_range,
         lambda_min=lam_lo,
@@ -450,13 +541,87 @@ def suggest_gains(
         alpha=alpha,
         field_rate=float(omega),
         gravity_sag=sag,
-        sag_tolerance=sag_tolerance,
+        sag_tolerance=a.sag_tolerance,
         gravity_load=load,
         region=region,
-        assumptions=tuple(assumptions),
-        notes=tuple(notes),
+        assumptions=tuple(dict.fromkeys(assumptions)),
+        notes=tuple(dict.fromkeys(notes)),
+        refinement=refinement,
+        robot=robot,
         _how=(how_m, how_xi, how_kr),
     )
+
+
+#: most closed-loop rounds of ``check=True``
+_CHECK_ROUNDS = 3
+
+
+def _refine(
+    a: _Args, g: GainSuggestion, duration: float, whole_range: bool, Mbar: Any, xi: Any, Kr: Any
+) -> GainSuggestion:
+    """``check=True``: simulate the gains on the model, re-judge them where the closed loop went.
+
+    Each round simulates ``duration`` seconds of the robust VFC on the robot's
+    own model (its friction, stick-slip, if it has any; the torque limits;
+    backward-difference velocities), from q0 at rest. If the run diverged, ξ
+    is doubled (K_r follows); if it left the region, its states are added
+    to the region and the gains derived again. Given gains are not changed.
+    """
+    from ..control import RobustVFC  # the controllers import the tuning (their constructor's check)
+    from ..simulate import simulate
+
+    robot, field = a.robot, a.field
+    assert field is not None and g.region.q0 is not None
+    friction = bool(np.any(robot.viscous_friction > 0) or np.any(robot.coulomb_friction > 0))
+    log: list[str] = []
+    base_notes = [n for n in g.notes if "constructor will warn" not in n]
+    for _ in range(_CHECK_ROUNDS):
+        ctrl = RobustVFC(field, **g.controller_kwargs(), torque_limits=a.limits, check_gains=False)
+        res = simulate(
+            robot,
+            ctrl,
+            g.region.q0,
+            duration=duration,
+            sample_time=a.Ts,
+            friction=friction,
+            torque_limits=a.limits,
+            velocity="backward_difference",
+            progress=False,
+        )
+        s = res.summary(transient=duration / 2.0)
+        ran = (
+            f"{duration:g} s on the model ({'with its friction' if friction else 'no friction in it'}, "
+            f"torque limits, backward-difference velocities) with ξ = {1e3 * g.xi:.4g} ms, "
+            f"K_r = {_kr_text(g.Kr)} 1/s"
+        )
+        if np.isfinite(s.get("max_distance", np.nan)):
+            ran += f": {1e3 * s['max_distance']:.3g} mm off the curve after {duration / 2:g} s"
+        if "max_orientation_error" in s:
+            ran += f", {np.rad2deg(s['max_orientation_error']):.3g}° of orientation"
+        if res.diverged:
+            log.append(f"{ran}; it diverged at {res.diverged_time:.3g} s ({res.diverged_reason})")
+            if xi is not None:
+                log.append("ξ was given: not changed")
+                break
+            new_xi = 2.0 * g.xi
+            log.append(f"ξ doubled to {1e3 * new_xi:.4g} ms (K_r follows): the sampled loop was too fast")
+            g = _derive(a, g.region, whole_range, Mbar, new_xi, Kr, list(g.assumptions), base_notes, ())
+            continue
+        seen = check_region(res, g, warn=False)
+        if seen.ok:
+            log.append(f"{ran}; the arm stayed in the region: nothing changed")
+            break
+        log.append(f"{ran}; {seen.messages[0]}")
+        region = g.region.with_states(
+            robot, res.q[:: max(1, len(res) // 100)], "the closed-loop check visited"
+        )
+        before = (g.xi, g.Kr)
+        g = _derive(a, region, whole_range, Mbar, xi, Kr, list(g.assumptions), base_notes, ())
+        log.append(
+            f"re-derived with those states in the region: ξ {1e3 * before[0]:.4g} -> {1e3 * g.xi:.4g} ms, "
+            f"K_r {_kr_text(before[1])} -> {_kr_text(g.Kr)} 1/s"
+        )
+    return replace(g, refinement=tuple(log))
 
 
 __all__ = ["GainSuggestion", "suggest_gains"]
