@@ -156,7 +156,7 @@ def check_gains(
       where the tuner judged them;
     - else ``samples`` random configurations of the joint range.
 
-    The criteria (:func:`judge`, shared with ``suggest_gains``):
+    The criteria (``judge``, shared with ``suggest_gains``):
 
     - **ξ below the sampling bound**: ξ < min_xi = T_s max λ_max(M⁻¹M̄)/2
       (:func:`~vfc_pin.tuning.min_xi`), where the Euler-sampled observer's
