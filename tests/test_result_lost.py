@@ -3,29 +3,14 @@
 import numpy as np
 import pytest
 
-import vfc_pin as vfc
+from tests.test_result import synthetic
 
 
 def constant_off(offset, n=201, Ts=0.01):
     """A 2 s run whose distance to its curve is ``offset`` [m] at every sample (after a 3 cm approach)."""
     d = np.full(n, float(offset))
     d[:20] = np.linspace(offset + 0.03, offset, 20)  # the approach, 0.2 s
-    z = np.zeros((n, 2))
-    return vfc.SimulationResult(
-        t=np.arange(n) * Ts,
-        q=z,
-        v=z,
-        q_measured=z,
-        v_measured=z,
-        tau_command=z,
-        tau=z,
-        desired_velocity=z,
-        velocity_error=z,
-        task_position=z,
-        distance=d,
-        sample_time=Ts,
-        torque_limits=np.full(2, np.inf),
-    )
+    return synthetic(n=n, Ts=Ts, distance=d)
 
 
 def test_a_run_a_metre_off_is_lost():
