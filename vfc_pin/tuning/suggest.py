@@ -297,8 +297,10 @@ def suggest_gains(
        T_s max λ_max(M⁻¹M̄)/2 is the sampling bound of the Euler observer's
        fast mode (:func:`~vfc_pin.tuning.min_xi`), judged where the arm goes,
        not over the whole joint box (there the bound is set by postures the
-       field never visits: 114 ms instead of 4 × 4.5 ms on an xArm7 at
-       500 Hz). With ``whole_range`` ξ is also at least min_xi over the whole
+       field never visits: on an xArm7 at 500 Hz, for the same M̄, 72 ms
+       over the box and 2.2 ms on the flow of a 3-D circle; the
+       ``benchmarks/validation_matrix.py`` case). With ``whole_range`` ξ is
+       also at least min_xi over the whole
        joint range. If the closed loop leaves the region,
        :func:`~vfc_pin.tuning.check_region` says so (one warning naming the
        state); ``check=True`` simulates a few seconds on the model and
@@ -336,7 +338,7 @@ def suggest_gains(
     know, friction, torque limits, T_s = 2.5 ms, ξ = 25 ms, K_r = 6.6 1/s)
     that scalar lets the arm fall: 0.67 m off its ellipse, the tool below
     the shoulder; M̄ = the diagonal bounds strays 24 mm and M̄ = M(q0)
-    29 mm, while these suggested gains stay within 1.3 mm (8 s runs,
+    32 mm, while these suggested gains stay within 1.0 mm (8 s runs,
     distances after 4 s). On the paper's arm the paper's diag(3, 0.2) fails
     Lemma 1 (α = 2.84) and stays within 8.6 mm of the circle, while the
     scalar 0.1696 I meets it (α = 0.93) and strays 49 mm (20 s runs,
