@@ -63,7 +63,13 @@ UR_Q0 = (0.0, -1.2, 1.6, -1.97, -1.57, 0.0)
 BRAVO_Q0 = (0.0, 0.46, 1.59, 0.0, 1.1, 0.0)
 # name: (end-effector frame, locked joints, joint angles of q0 [rad])
 ARMS: dict[str, tuple[str, tuple[str, ...], tuple[float, ...]]] = {
-    "bravo7_gripper": ("grasping_poing", ("bravo_finger1_joint", "bravo_finger2_joint"), BRAVO_Q0),
+    # with its gripper the tool axis's flow from BRAVO_Q0 leaves joint 2's limit: a posture whose
+    # flows keep clear of the limits and of singular rows (σ_min >= 0.02), gravity under 60 %
+    "bravo7_gripper": (
+        "grasping_poing",
+        ("bravo_finger1_joint", "bravo_finger2_joint"),
+        (-1.36, 0.44, 2.2, -1.7, 2.12, 2.51),
+    ),
     "bravo7_no_ee": ("end_effector_ball", (), BRAVO_Q0),
     "kinova": ("j2s6s200_end_effector", (), tuple(np.deg2rad((0.0, 200.0, 60.0, 0.0, 120.0, 0.0)))),
     "panda": (

@@ -105,3 +105,15 @@ def test_check_true_rejudges_where_the_closed_loop_went(arm):
         RobustVFC(field, **g.controller_kwargs())
     with pytest.raises(InputError, match="check=True needs a field"):
         tuning.suggest_gains(arm, TS, check=True)
+
+
+def test_pose_field_rates_count_toward_kr(xarm7):
+    robot, q0 = xarm7
+    y0 = robot.task_position(q0)
+    circle = circle_3d(center=y0 + np.array([0.0, 0.13, 0.0]), radius=0.1, normal=(0.0, 0.3, 1.0))
+    axis = vfc.fields.ToolAxis(direction=(0.0, 0.0, -1.0), gain=40.0)  # a fast orientation field
+    pose = task_to_joint(vfc.fields.PoseField(circle, orientation=axis), robot)
+    g = tuning.suggest_gains(robot, 0.001, pose, q0, horizon=2.0)
+    plain = tuning.suggest_gains(robot, 0.001, xarm_circle(robot, q0), q0, horizon=2.0)
+    assert g.field_rate > plain.field_rate  # the orientation's rates are in Dϑ
+    assert "its orientation rates included" in "\n".join(g.reasons())

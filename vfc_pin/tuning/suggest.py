@@ -10,6 +10,7 @@ import numpy as np
 from .._checks import FloatArray, flag, gain_matrix, positive_scalar
 from ..exceptions import InputError, ShapeError
 from ..fields.base import JointField
+from ..fields.pose import PoseField
 from ..robot import Robot
 from ._search import (
     DEFAULT_SAMPLES,
@@ -499,6 +500,8 @@ def _derive(
     xi_v, how_xi = _choose_xi(xi, a.margin, bound, bound_range, region.kind, notes)
     omega = _field_rate(field, region.path) if field is not None else WorstCase(float("nan"))
     kr, kr_min, how_kr = _choose_kr(Kr, n, xi_v, a.separation, a.field_factor, float(omega))
+    if isinstance(getattr(field, "field", None), PoseField):
+        how_kr += "; ω_f is the pose field's, its orientation rates included"
     if field is not None and kr_min < 2.0 * float(omega):
         notes.append(
             f"K_r = {kr_min:.3g} 1/s is less than twice the field's fastest rate "
