@@ -33,23 +33,24 @@ def vm():
     sys.modules.pop(spec.name, None)
 
 
+@pytest.mark.parametrize("kind", ["circle", "axis"])
 @pytest.mark.parametrize("rate", [500.0, 1000.0])
 @pytest.mark.parametrize("arm", ["ur5", "panda", "kinova"])
-def test_matrix_row_tool_axis(vm, arm, rate):
-    row = vm.run_row(arm, rate, "axis", duration=3.0, exact=(arm == "kinova" and rate == 1000.0))
+def test_matrix_row(vm, arm, rate, kind):
+    exact = arm == "kinova" and rate == 1000.0 and kind == "axis"  # the exact controller's column, once
+    row = vm.run_row(arm, rate, kind, duration=3.0, exact=exact)
     assert row.warnings == []  # no constructor warning for the tuner's own gains
-    assert row.lost is False and row.mm <= 10.0 and row.deg <= 3.0, row
+    assert row.lost is False and row.mm <= 10.0, row
+    assert row.deg <= 3.0 if kind == "axis" else np.isnan(row.deg), row
     assert row.met
     if arm == "kinova":
         assert row.nq == 9 and row.nv == 6  # continuous joints: (cos, sin) in q
     if np.isfinite(row.exact_mm):  # the exact controller's figure beside the row
-        assert row.exact_mm > 0.0 and np.isfinite(row.exact_deg)
-    assert f"| {arm} | {row.nq}/{row.nv} | {rate:g} Hz | axis |" in vm.table([row])
+        assert row.exact_mm > 0.0 and np.isfinite(row.exact_deg) == (kind == "axis")
+    assert f"| {arm} | {row.nq}/{row.nv} | {rate:g} Hz | {kind} |" in vm.table([row])
 
 
-def test_matrix_row_circle_and_the_coverage(vm):
-    row = vm.run_row("panda", 1000.0, "circle", duration=3.0, exact=False)
-    assert row.met and row.lost is False and row.mm <= 10.0 and np.isnan(row.deg)
+def test_the_matrix_covers_every_robot(vm):
     vm.check_coverage()  # every robot of example-robot-data is an arm of the matrix or said why not
     from example_robot_data.robots_loader import ROBOTS
 
