@@ -86,6 +86,164 @@ from vfc_pin._checks import FloatArray  # noqa: E402
 from vfc_pin.simulate.stick_slip import break_away, etd_weights, locate_stop, locker  # noqa: E402
 
 
+def point_attractor(K, y_d, y, s):
+    """ν = s tanh(|u|/s) u/|u| (or u), u = K(y_d − y), and its Jacobian, as the NumPy it was."""
+    u, Du = K @ (y_d - y), -K
+    r = float(np.linalg.norm(u))
+    if s == 0.0 or r < 1e-9 * s:
+        return u, Du
+    th = np.tanh(r / s)
+    phi = s * th / r
+    dphi_dr = (1.0 - th * th) / r - s * th / (r * r)
+    return phi * u, phi * Du + np.outer(u, dphi_dr * ((u / r) @ Du))
+
+
+def contour(f, y, k0, delta2, il2):
+    """ν = −φ r + c w t̂, Dν = −φ I + a p′ᵀ + b rᵀ of Contour from its foot f, in NumPy."""
+    p, t, q = f[1:4], f[4:7], f[7:10]
+    c, cu, e, d2 = f[10:14]
+    r = y - p
+    dd = d2 + delta2
+    phi, w = k0 / np.sqrt(dd), np.exp(-d2 * il2)
+    u = t / np.linalg.norm(t)
+    a = e * (phi * t + w * cu * u + (c * w / np.linalg.norm(t)) * (q - (u @ q) * u))
+    b = (phi / dd) * r - 2.0 * c * w * il2 * u
+    return c * w * u - phi * r, -phi * np.eye(3) + np.outer(a, t) + np.outer(b, r)
+
+
+def _skew(a):
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def fixed_orientation(field, R):
+    """ω_d, Dω_d of FixedOrientation as the NumPy it was written in."""
+    import pinocchio as pin
+
+    E = R @ field.R_d.T
+    e = pin.log3(E)
+    g, gpr = field_rate_gain(float(np.linalg.norm(e)), field.gain, field.max_rate)
+    D = np.zeros((3, 6))
+    D[:, 3:] = -(g * np.eye(3) + gpr * np.outer(e, e)) @ pin.Jlog3(E) @ E.T
+    return -g * e, D
+
+
+def tool_axis(field, R, y, nu, Dnu):
+    """ω_d, Dω_d of ToolAxis (and its S, Ṡ at ω) as the NumPy it was written in."""
+    z = R @ field.axis
+    D = np.zeros((3, 6))
+    if field._fixed is not None:
+        d, Dd = field._fixed, None
+    else:
+        n = field._n(y)
+        rho2 = float(n @ n)
+        d = n / np.sqrt(rho2)
+        Dn = field._Dn(y)
+        Dd = (Dn - np.outer(d, d @ Dn)) / np.sqrt(rho2)
+    w = np.cross(z, d)
+    g, gpr = field_rate_gain(float(np.linalg.norm(w)), field.gain, field.max_rate)
+    M = g * np.eye(3) + gpr * np.outer(w, w)
+    D[:, 3:] = M @ (_skew(d) @ _skew(z))
+    omega = g * w
+    if Dd is not None:
+        D[:, :3] = M @ (_skew(z) @ Dd)
+        if field.feedforward:
+            m = Dn @ nu
+            w_ff = np.cross(n, m) / rho2
+            T = field._dDn(y, nu)
+            D[:, :3] += (-_skew(m) @ Dn + _skew(n) @ (T + Dn @ Dnu) - 2.0 * np.outer(w_ff, n @ Dn)) / rho2
+            omega = omega + w_ff
+    return omega, D
+
+
+def tool_axis_directions(z, omega):
+    """B normal to z from the least |z_k| axis, and Ḃ = −(B (ω × z)) zᵀ."""
+    e = np.zeros(3)
+    e[int(np.argmin(np.abs(z)))] = 1.0
+    b1 = np.cross(z, e)
+    b1 /= np.linalg.norm(b1)
+    S = np.vstack([b1, np.cross(z, b1)])
+    return S, -np.outer(S @ np.cross(omega, z), z)
+
+
+def field_rate_gain(r, gain, max_rate):
+    """g(r) = ω_max tanh(k r/ω_max)/r and g'(r)/r, from tanh directly (no series)."""
+    if np.isinf(max_rate):
+        return gain, 0.0
+    x = gain * r / max_rate
+    if x == 0.0:
+        return gain, -2.0 / 3.0 * gain * (gain / max_rate) ** 2
+    t = np.tanh(x)
+    c = gain / max_rate
+    return gain * t / x, gain * c * c * (x * (1 - t * t) - t) / x**3
+
+
+def pose_to_joint(jf, q, v):
+    """ϑ, β of a PoseToJointField as the NumPy composition it was written in (its class docstring)."""
+    p, R, J, Jd = jf.robot.frame_kinematics(q, v)
+    xi, D = jf.field.velocity_and_jacobian(p, R)
+    V = J @ v
+    dxi = D @ V
+    orient = jf.field.orientation
+    Jw, Jwd, w, wd = J[3:], Jd[3:], xi[3:], dxi[3:]
+    if orient.constraints == 3:
+        A2, A2d, b2, b2d = Jw, Jwd, w, wd
+    else:
+        S = orient.directions(R)
+        Sd = orient.directions_rate(R, S, V[3:])
+        A2, A2d, b2, b2d = S @ Jw, Sd @ Jw + S @ Jwd, S @ w, Sd @ w + S @ wd
+    A1, A1d, b1, b1d = J[:3], Jd[:3], xi[:3], dxi[:3]
+    lam = jf.damping
+    if lam == 0.0:
+        A = np.vstack([A1, A2])
+        Ainv = np.linalg.inv(A)
+        if np.sum(Ainv * Ainv) * jf.sigma_min**2 < 1.0:
+            theta = Ainv @ np.concatenate([b1, b2])
+            return theta, Ainv @ (np.concatenate([b1d, b2d]) - np.vstack([A1d, A2d]) @ theta)
+        lam = jf.singular_damping
+    n = jf.nv
+    th0, thd0 = (np.zeros(n), np.zeros(n)) if jf.nullspace is None else jf.nullspace.velocity_and_rate(q, v)
+    if jf.field.priority == "weighted":
+        wt = jf.field.orientation_weight
+        A, Ad = np.vstack([A1, wt * A2]), np.vstack([A1d, wt * A2d])
+        b, bd = np.concatenate([b1, wt * b2]), np.concatenate([b1d, wt * b2d])
+        return damped_level(A, Ad, b - A @ th0, bd - Ad @ th0 - A @ thd0, th0, thd0, lam)
+    th1, thd1 = damped_level(A1, A1d, b1 - A1 @ th0, b1d - A1d @ th0 - A1 @ thd0, th0, thd0, lam)
+    H = A1 @ A1.T
+    G1 = np.linalg.inv(H)
+    if not (np.linalg.det(H) > 0.0 and np.sum(G1 * G1) * jf.sigma_min**2 < 1.0):
+        G1 = np.linalg.inv(H + lam * lam * np.eye(3))
+    P1 = A1.T @ G1
+    P1d = A1d.T @ G1 - P1 @ (A1d @ A1.T + A1 @ A1d.T) @ G1
+    N1 = np.eye(n) - P1 @ A1
+    N1d = -(P1d @ A1 + P1 @ A1d)
+    At, Atd = A2 @ N1, A2d @ N1 + A2 @ N1d
+    return damped_level(At, Atd, b2 - A2 @ th1, b2d - A2d @ th1 - A2 @ thd1, th1, thd1, lam)
+
+
+def space_curve(G, k0, eps, mu, c0, sgn):
+    """ν and Dν of a space curve's field (ImplicitCurve3D) from its geometry, in the matrix form."""
+    f = G[:2]
+    g = [G[2:5], G[5:8]]
+    H = [G[8:17].reshape(3, 3), G[17:26].reshape(3, 3)]
+
+    def skew(a):
+        return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+    nrm = [max(np.linalg.norm(gi), 1e-12) for gi in g]
+    k = [k0 / (abs(f[i]) * nrm[i] + eps) for i in range(2)]
+    t = sgn * np.cross(g[0], g[1])
+    nt = max(np.linalg.norm(t), 1e-12)
+    c = c0 * np.exp(-mu * (abs(f[0]) + abs(f[1]))) / nt
+    nu = c * t - k[0] * f[0] * g[0] - k[1] * f[1] * g[1]
+    Dt = sgn * (-skew(g[1]) @ H[0] + skew(g[0]) @ H[1])
+    Dc = c * (-mu * (np.sign(f[0]) * g[0] + np.sign(f[1]) * g[1]) - t @ Dt / nt**2)
+    D = np.outer(t, Dc) + c * Dt
+    for i in range(2):
+        w = (k[i] ** 2 / k0) * ((f[i] * abs(f[i]) / nrm[i]) * H[i] @ g[i] - eps * g[i])
+        D += np.outer(g[i], w) - k[i] * f[i] * H[i]
+    return nu, D
+
+
 def coulomb_advancer(plant):
     """The stick-slip plant's advancer written with NumPy: the oracle of ``stick_slip.coulomb_advancer``.
 

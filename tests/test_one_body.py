@@ -14,13 +14,18 @@ import sys
 import numpy as np
 import pytest
 
-from vfc_pin._compiled import COMPILED, regular_inverse_into
+from vfc_pin._compiled import COMPILED, regular_inverse_into, spd_into
 from vfc_pin.control import inverse_dynamics as ex
 from vfc_pin.control import robust as rb
 from vfc_pin.control._friction import FRICTION_CODES
 from vfc_pin.control.saturation import clip_into
 from vfc_pin.fields.base import damped_level_into
+from vfc_pin.fields.contour import contour_field
+from vfc_pin.fields.implicit_curve_3d import curve_field_3d
+from vfc_pin.fields.joint_point_attractor import joint_attraction
+from vfc_pin.fields.task_point_attractor import point_attraction
 from vfc_pin.fields.task_to_joint import map_task_velocity
+from vfc_pin.simulate.sensors import encoder_reading
 
 from . import oracles
 
@@ -199,6 +204,26 @@ def test_regular_inverse_is_numpys_inverse(m):
     assert not regular_inverse_into(np.full((m, m), np.nan), 1e-6, out)
 
 
+@pytest.mark.parametrize("body", both(spd_into), ids=["compiled", "python"])
+@pytest.mark.parametrize("m", [2, 3, 7])
+def test_the_spd_test_is_cholesky_and_its_inverse_numpys(body, m):
+    """spd_into accepts exactly the finite symmetric positive-definite matrices, and inverts them."""
+    rng = np.random.default_rng(m)
+    A, out = spd(rng, m), np.full((m, m), np.nan)
+    assert body(A, False, out) and np.isnan(out).all()  # no inverse asked: nothing written
+    assert body(A, True, out)
+    close(out, np.linalg.inv(A), 1e-10)
+    w, V = np.linalg.eigh(A)
+    indefinite = (V * np.where(np.arange(m) == 0, -w[0], w)) @ V.T
+    bad = [indefinite, np.where(np.eye(m) > 0, A, A + 1e-3 * np.triu(np.ones((m, m)), 1)), A * np.nan]
+    for B in bad:
+        assert not body(B, True, out)
+    if m == 2:  # 2 x 2: symmetric to 1e-10 of the diagonal, as _checks.spd
+        B = A.copy()
+        B[0, 1] += 1e-12
+        assert body(B, False, out)
+
+
 def test_the_clip_is_numpys_and_keeps_nan():
     rng = np.random.default_rng(0)
     tau, lim, out = 5 * rng.standard_normal(50), rng.uniform(0.5, 3, 50), np.empty(50)
@@ -206,6 +231,100 @@ def test_the_clip_is_numpys_and_keeps_nan():
     np.testing.assert_array_equal(out, np.clip(tau, -lim, lim))
     tau[3] = np.nan
     assert not clip_into(tau, lim, True, out) and np.isnan(out[3])
+
+
+@pytest.mark.parametrize("body", both(joint_attraction), ids=["compiled", "python"])
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("diagonal", [False, True], ids=["full", "diagonal"])
+def test_the_joint_attractor_is_its_oracle(body, n, diagonal):
+    """ϑ = K_ϑ(q_d − q), β = −K_ϑ v (Remark 3), and the NaN codes that name q or v."""
+    rng = np.random.default_rng(n)
+    K = np.diag(rng.uniform(0.5, 3, n)) if diagonal else spd(rng, n)
+    qd, q, v = rng.normal(size=(3, n))
+    th, be = np.empty(n), np.empty(n)
+    assert body(K, diagonal, qd, q, v, -1.0, th, be) == 0
+    close(th, K @ (qd - q))
+    close(be, -(K @ v))
+    if diagonal:  # elementwise: the same bits as NumPy's k * (q_d − q)
+        np.testing.assert_array_equal(th, np.diag(K) * (qd - q))
+    q[1] = np.nan
+    assert body(K, diagonal, qd, q, v, -1.0, th, be) == 1
+    q[1], v[-1] = 0.0, np.inf
+    assert body(K, diagonal, qd, q, v, -1.0, th, be) == 2
+
+
+@pytest.mark.parametrize("body", both(point_attraction), ids=["compiled", "python"])
+@pytest.mark.parametrize("m", [2, 3])
+@pytest.mark.parametrize("s", [0.0, 0.1, 1e3], ids=["free", "limited", "far_from_the_limit"])
+def test_the_task_attractor_is_its_oracle(body, m, s):
+    rng = np.random.default_rng(m)
+    for K in (np.diag(rng.uniform(0.5, 3, m)), spd(rng, m)):
+        for scale in (1e-12, 0.05, 1.0):
+            y_d, y = rng.normal(size=m), rng.normal(size=m)
+            y = y_d + scale * (y - y_d)
+            nu, D = np.empty(m), np.empty((m, m))
+            body(K, y_d, y, s, nu, D)
+            nu_o, D_o = oracles.point_attractor(K, y_d, y, s)
+            close(nu, nu_o)
+            close(D, D_o)
+
+
+@pytest.mark.parametrize("body", both(contour_field), ids=["compiled", "python"])
+@pytest.mark.parametrize("m", [2, 3])
+def test_the_contour_field_is_its_oracle(body, m):
+    rng = np.random.default_rng(m)
+    for _ in range(30):
+        f = rng.normal(size=14)
+        f[10:14] = rng.uniform(0.01, 0.2), rng.normal(), rng.uniform(0, 2), rng.uniform(0, 0.01)
+        y = rng.normal(size=3)
+        if m == 2:
+            f[[3, 6, 9]] = 0.0
+            y[2] = 0.0
+        nu, D = np.empty(m), np.empty((m, m))
+        body(f, *y, 0.1, 1e-6, 25.0, nu, D)
+        nu_o, D_o = oracles.contour(f, y, 0.1, 1e-6, 25.0)
+        close(nu, nu_o[:m])
+        close(D, D_o[:m, :m])
+
+
+@pytest.mark.parametrize("body", both(curve_field_3d), ids=["compiled", "python"])
+def test_the_space_curve_field_is_its_oracle(body):
+    """curve_field_3d against the matrix form of its docstring (tests/oracles.py), at random geometries."""
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        G = rng.normal(size=26)
+        G[8:17] = (lambda A: (A + A.T).ravel())(rng.normal(size=(3, 3)))
+        G[17:26] = (lambda A: (A + A.T).ravel())(rng.normal(size=(3, 3)))
+        k0, eps, mu, c0, sgn = 0.1, 0.005, 20.0 * rng.uniform(), 0.1, rng.choice([-1.0, 1.0])
+        nu, D = np.empty(3), np.empty((3, 3))
+        body(G, k0, eps, mu, c0, sgn, nu, D)
+        nu_o, D_o = oracles.space_curve(G, k0, eps, mu, c0, sgn)
+        close(nu, nu_o)
+        close(D, D_o)
+
+
+@pytest.mark.parametrize("body", both(encoder_reading), ids=["compiled", "python"])
+@pytest.mark.parametrize("quantize", [False, True], ids=["exact", "encoders"])
+@pytest.mark.parametrize("backward", [False, True], ids=["true_v", "backward"])
+def test_the_sensors_are_their_oracle(body, quantize, backward):
+    """The encoders, noise and backward difference: Δ·round(a/Δ) + n, (q_m − q_prev)/T_s, as NumPy says."""
+    rng = np.random.default_rng(3)
+    n, Ts = 7, 1e-3
+    a, v, prev, noise = (
+        rng.uniform(-3, 3, n),
+        rng.standard_normal(n),
+        rng.uniform(-3, 3, n),
+        rng.normal(0, 1e-3, n),
+    )
+    step = 2 * np.pi / rng.integers(100, 100000, n)
+    qm, vm = np.empty(n), np.empty(n)
+    body(a, step, 1 / step, quantize, noise, prev, 1 / Ts, backward, v, qm, vm)
+    want = (step * np.round(a * (1 / step)) if quantize else a) + noise
+    np.testing.assert_array_equal(qm, want)
+    np.testing.assert_array_equal(vm, (want - prev) * (1 / Ts) if backward else v)
+    half = np.array([0.5, 1.5, -0.5, 2.5, -2.5, 3.5, 0.49999999999999994])  # half to even, as np.round
+    body(half, np.ones(n), np.ones(n), True, np.zeros(n), prev, 1.0, False, v, qm, vm)
+    np.testing.assert_array_equal(qm, np.round(half))
 
 
 def test_without_numba_the_same_bodies_run_as_python():

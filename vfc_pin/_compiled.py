@@ -77,6 +77,17 @@ def tmatvec(A: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
 
 
 @law
+def matmul(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """out = A B, (m, k) (k, n) -> (m, n), summed in index order."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            s = 0.0
+            for k in range(A.shape[1]):
+                s += A[i, k] * B[k, j]
+            out[i, j] = s
+
+
+@law
 def inverse(A: np.ndarray, out: np.ndarray) -> bool:
     """A⁻¹ into ``out`` by Gauss–Jordan with partial pivoting; False if a pivot is zero or not finite."""
     m = A.shape[0]
@@ -109,6 +120,48 @@ def inverse(A: np.ndarray, out: np.ndarray) -> bool:
     for i in range(m):
         for j in range(m):
             out[i, j] = W[i, m + j]
+    return True
+
+
+@law
+def spd_into(A: np.ndarray, invert: bool, out: np.ndarray) -> bool:
+    """Whether the square A is symmetric positive definite (a per-sample M̄(q)'s test); A⁻¹ into ``out``.
+
+    Finite, and positive definite by Cholesky; symmetric exactly, or for
+    2 × 2 to 1e-10 of its diagonal (as :func:`vfc_pin._checks.spd`). With
+    ``invert``, A⁻¹ (Gauss–Jordan, :func:`inverse`) is written into ``out``.
+    False leaves ``out`` unwritten; the caller's full check then names what
+    is wrong.
+    """
+    m = A.shape[0]
+    for i in range(m):
+        for j in range(m):
+            if not np.isfinite(A[i, j]):
+                return False
+    if m == 2:
+        if not (abs(A[0, 1] - A[1, 0]) <= 1e-10 * (abs(A[0, 0]) + abs(A[1, 1]))):
+            return False
+        if not (A[0, 0] > 0.0 and A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] > 0.0):
+            return False
+    else:
+        L = np.zeros((m, m))
+        for j in range(m):
+            for i in range(j + 1, m):
+                if A[i, j] != A[j, i]:
+                    return False
+            d = A[j, j]
+            for k in range(j):
+                d -= L[j, k] * L[j, k]
+            if not (d > 0.0):
+                return False
+            L[j, j] = np.sqrt(d)
+            for i in range(j + 1, m):
+                t = A[i, j]
+                for k in range(j):
+                    t -= L[i, k] * L[j, k]
+                L[i, j] = t / L[j, j]
+    if invert:
+        return inverse(A, out)
     return True
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vfc_pin.exceptions import InputError, ShapeError
-from vfc_pin.fields import Circle3D, ImplicitCurve3D, circle_3d
+from vfc_pin.fields import Circle3D, ImplicitCurve3D, circle_3d, ellipse_3d
 from vfc_pin.fields import implicit_curve_3d as ic3
 
 RTOL = 1e-12
@@ -239,12 +239,50 @@ def test_generic_matches_oracle_with_curved_second_surface(rng):
 
 
 def test_helpers():
-    a, b = [0.3, -1.2, 2.0], [1.5, 0.4, -0.7]
-    np.testing.assert_allclose(ic3._cross(a, b, -2.0), -2.0 * np.cross(a, b), rtol=1e-15)
-    M = np.random.default_rng(1).normal(size=(3, 3))
-    np.testing.assert_allclose(ic3._matvec(M.tolist(), b), M @ b, rtol=1e-15)
-    assert (ic3._sign(0.0), ic3._sign(-0.0), ic3._sign(1e-300), ic3._sign(-2.0)) == (0.0, 0.0, 1.0, -1.0)
-    assert ic3._norm([0.0, 0.0, 0.0]) == 1e-12 and ic3._norm([3.0, 0.0, 4.0]) == 5.0
+    for sign in (ic3._sign, ic3._sign.py_func):  # compiled, and as the Python that runs without numba
+        assert (sign(0.0), sign(-0.0), sign(1e-300), sign(-2.0)) == (0.0, 0.0, 1.0, -1.0)
+
+
+def test_the_quadric_geometry_is_its_surfaces():
+    """quadric_and_plane's G against f1 = dᵀWd − s, ∇f1 = 2Wd, ∇²f1 = 2W, f2 = n̂·d (d = y − c)."""
+    rng = np.random.default_rng(4)
+    c, n, s = rng.normal(size=3), rng.normal(size=3), 0.09
+    n /= np.linalg.norm(n)
+    A = rng.normal(size=(3, 3))
+    for W in (np.eye(3), A @ A.T):
+        for body in (ic3.quadric_and_plane, ic3.quadric_and_plane.py_func):
+            y, G = rng.normal(size=3), np.full(ic3.GEOMETRY, np.nan)
+            body(y, c, W, s, n, G)
+            d = y - c
+            want = np.concatenate([[d @ W @ d - s, n @ d], 2 * W @ d, n, (2 * W).ravel(), np.zeros(9)])
+            np.testing.assert_allclose(G, want, rtol=1e-14, atol=1e-15)
+
+
+def test_the_ellipse_keeps_its_field():
+    """ellipse_3d's compiled geometry gives the field its callables give (the generic path), to 1e-12."""
+    e = ellipse_3d(center=(0.4, 0.0, 0.5), semi_axes=(0.12, 0.08), normal=(0.3, -0.2, 1.0), angle=0.4)
+    generic = ImplicitCurve3D(e.f1, e.f2, *e._g, *e._h, reverse=e.reverse)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        y = np.array([0.4, 0.0, 0.5]) + 0.1 * rng.normal(size=3)
+        for got, want in zip(e.velocity_and_jacobian(y), generic.velocity_and_jacobian(y), strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-13)
+
+
+def test_a_subclass_with_its_own_surfaces_gets_them():
+    """A Circle3D subclass overriding surfaces() gets its own geometry, not the compiled circle's."""
+    base = circle_3d(center=(0.0, 0.0, 0.0), radius=0.5)
+
+    class Shifted(type(base)):
+        def surfaces(self, y):
+            return super().surfaces(y - np.array([0.1, 0.0, 0.0]))
+
+    shifted = Shifted(center=(0.0, 0.0, 0.0), radius=0.5)
+    y = np.array([0.3, 0.2, 0.05])
+    np.testing.assert_array_equal(
+        shifted.velocity_and_jacobian(y)[0], base.velocity_and_jacobian(y - [0.1, 0, 0])[0]
+    )
+    assert not np.allclose(shifted.velocity_and_jacobian(y)[0], base.velocity_and_jacobian(y)[0])
 
 
 # --------------------------------------------------------------------------- public behaviour of circle_3d
@@ -307,3 +345,21 @@ def test_circle3d_distance_is_exact_against_a_dense_sampling_of_the_circle() -> 
     np.testing.assert_allclose(got, [f.distance(y) for y in Y], rtol=1e-15)
     with pytest.raises(InputError, match=r"Y must be \(n, 3\)"):
         f.distances(np.zeros((4, 2)))
+
+
+def test_distances_are_the_gauss_newton_step():
+    """distances = ‖Gᵀ(GGᵀ)⁺f‖, the first-order distance (closed-form ellipse; the generic class)."""
+    e = ellipse_3d(center=(0.4, 0.0, 0.5), semi_axes=(0.12, 0.08), normal=(0.3, -0.2, 1.0), angle=0.3)
+    generic = ImplicitCurve3D(e.f1, e.f2, *e._g, *e._h)
+    rng = np.random.default_rng(6)
+    Y = np.array([0.4, 0.0, 0.5]) + 0.2 * rng.normal(size=(50, 3))
+    Y[0] = [0.4, 0.0, 0.5]  # the axis: ∇f1 = 0, GGᵀ singular (least squares)
+
+    def step(y):
+        f, G = generic._constraint(y)
+        return float(np.linalg.norm(G.T @ np.linalg.lstsq(G @ G.T, f, rcond=None)[0]))
+
+    want = np.array([step(y) for y in Y])
+    for field in (e, generic):
+        np.testing.assert_allclose(field.distances(Y), want, rtol=1e-12)
+        assert field.distance(Y[3]) == field.distances(Y[3:4])[0]

@@ -34,7 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import FloatArray, flag, positive_scalar, vector
+from .._checks import FloatArray, choice, flag, positive_scalar, vector
+from .._compiled import law
 from ..exceptions import InputError, NonFiniteError, ShapeError
 from . import _contour_inputs as _inputs
 from . import _spline
@@ -42,6 +43,53 @@ from ._closest_point import ClosestPoint
 from ._contour_inputs import Speed
 from ._trace import point_count
 from .base import TaskField
+
+
+@law
+def contour_field(
+    f: FloatArray,
+    y0: float,
+    y1: float,
+    y2: float,
+    k0: float,
+    delta2: float,
+    il2: float,
+    nu: FloatArray,
+    D: FloatArray,
+) -> None:
+    """ν [m/s] and Dν [1/s] of :class:`Contour` at y from its foot f (14 floats), into nu, D.
+
+    r = y − p, t̂ = p′/|p′|, e = f's 1/(|p′|² − r·p″), φ = k0/√(d² + δ²)
+    (δ² = ``delta2``), ψ = φ/(d² + δ²), w = exp(−d²/ℓ²) (1/ℓ² = ``il2``):
+    ν = −φ r + c w t̂ and Dν = −φ I + a p′ᵀ + b rᵀ with
+    a = e (φ p′ + w c′ t̂ + (c w/|p′|)(p″ − (t̂·p″) t̂)), b = ψ r − (2 c w/ℓ²) t̂.
+    2-D (nu of size 2) or 3-D. The field's one (compiled) body.
+    """
+    px, py, pz, tx, ty, tz, qx, qy, qz = f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9]
+    c, cu, e, d2 = f[10], f[11], f[12], f[13]
+    rx, ry, rz = y0 - px, y1 - py, y2 - pz
+    dd = d2 + delta2
+    phi = k0 / np.sqrt(dd)
+    psi = phi / dd
+    w = np.exp(-d2 * il2)
+    na = 1.0 / np.sqrt(tx * tx + ty * ty + tz * tz)
+    ux, uy, uz = tx * na, ty * na, tz * na
+    cw = c * w
+    tq = ux * qx + uy * qy + uz * qz
+    g1, g2, g3 = phi * e, w * cu * e, cw * e * na
+    a = (
+        g1 * tx + g2 * ux + g3 * (qx - tq * ux),
+        g1 * ty + g2 * uy + g3 * (qy - tq * uy),
+        g1 * tz + g2 * uz + g3 * (qz - tq * uz),
+    )
+    k = 2.0 * cw * il2
+    b = (psi * rx - k * ux, psi * ry - k * uy, psi * rz - k * uz)
+    t, r, u = (tx, ty, tz), (rx, ry, rz), (ux, uy, uz)
+    m = nu.shape[0]
+    for i in range(m):
+        nu[i] = cw * u[i] - phi * r[i]
+        for j in range(m):
+            D[i, j] = a[i] * t[j] + b[i] * r[j] - (phi if i == j else 0.0)
 
 
 class Contour(TaskField):
@@ -232,6 +280,8 @@ class Contour(TaskField):
         scale: float = 0.001,
         plane: Any = None,
         *,
+        units: str = "user",
+        id: str | None = None,
         subpath: int | None = None,
         center: Any = None,
         closed: bool | None = None,
@@ -242,19 +292,34 @@ class Contour(TaskField):
     ) -> Contour:
         """A contour from an SVG path or shape (a file path or the SVG text), read with svgelements.
 
-        SVG user units become metres times ``scale``, with the y axis turned up:
+        ``scale`` is metres per user unit of the document, the numbers in its
+        path data and in its ``viewBox``: on a page that a drawing program saved
+        in millimetres (``width="210mm" viewBox="0 0 210 297"``), a 50 mm shape
+        with ``scale=0.004`` is 0.2 m, and ``scale=0.001`` gives the drawn size.
+        With ``units="mm"`` (or ``"cm"``, ``"in"``, ``"pt"``, ``"px"``, ``"m"``)
+        ``scale`` is metres per that unit of the printed page instead, from the
+        root's ``width``/``height`` and ``viewBox`` at 96 px per inch
+        (``units="m", scale=1`` is the size as printed). The y axis is turned up:
         the SVG point (x, y) is (scale·x, −scale·y) in the contour's plane, then
         placed by ``plane`` as in :meth:`from_points`. Transforms of groups and
-        elements are applied; a document with a physical size (``width="100mm"``
-        and a ``viewBox``) is mapped by svgelements onto CSS pixels (96 per
-        inch), so ``scale`` is then metres per pixel (0.0254/96).
+        elements, relative commands, arcs and the basic shapes (``<rect rx>``,
+        ``<circle>``, ``<ellipse>``, ``<polygon>``, ...) are read as a renderer
+        reads them.
+
+        A cusp, where the path reverses on the spot (a 180° turn, as at the dip
+        of a heart drawn from two arcs), is refused with its point and what to
+        change in the drawing: a contour is followed at speed.
 
         Args:
             path_or_text: an ``.svg`` file, or the document's text.
-            scale: metres per SVG unit, > 0.
+            scale: metres per user unit (per ``units``), > 0.
             plane: None (a 2-D contour) or ``(origin, normal)`` /
                 ``(origin, axis_1, axis_2)``: the plane in 3-D.
-            subpath: which subpath (in document order) when there are several.
+            units: "user" (default: the document's user units), or a unit of the
+                printed page: "px" (CSS pixels, 1/96 in), "pt", "mm", "cm", "in", "m".
+            id: the ``id`` of the path, shape or group to read (a group: the
+                shapes in it); None: the whole document.
+            subpath: which subpath (in document order, within ``id``) when there are several.
             center: translate the drawing so that the centre of its bounding
                 box is here, (2,) [m] in the plane's coordinates (None: keep
                 the SVG's own origin at the plane's origin).
@@ -267,19 +332,21 @@ class Contour(TaskField):
 
         Raises:
             OptionalDependencyError: svgelements is missing (``pip install 'vfc_pin[contour]'``).
-            InputError: no such file, not SVG, no path in it, several subpaths
-                and no ``subpath``, corners without ``corner_radius``, bad scale;
+            InputError: no such file, not SVG, no path in it, no element with that
+                ``id`` (the ids are listed), several subpaths and no ``subpath``,
+                a cusp, corners without ``corner_radius``, bad scale or units;
                 ``<!ENTITY>`` declarations, elements nested deeper than
                 ``vfc_pin.fields._svg.MAX_DEPTH``, radii or sizes <= 0, non-finite or
                 overflowing numbers or malformed transforms (the element and attribute
                 named), scaled coordinates beyond ±1e6 m, what svgelements cannot read.
         """
-        from ._svg import chain, read_svg
+        from ._svg import UNITS, chain, read_svg
 
         scale = positive_scalar(scale, "scale", "m per SVG unit")
+        units = choice(units, UNITS, "units")
         closed = None if closed is None else flag(closed, "closed")
-        subs = read_svg(path_or_text)
-        B, loop, label = chain(subs, subpath, scale, center, closed, corner_radius, smoothing)
+        drawing = read_svg(path_or_text, id)
+        B, loop, label = chain(drawing, subpath, scale, units, center, closed, corner_radius, smoothing)
         with _inputs.source("path_or_text", label):
             return cls(_inputs.place(B, plane), loop, speed=speed, **kw)
 
@@ -308,7 +375,7 @@ class Contour(TaskField):
         self._closest = ClosestPoint(tr, self._speed_coef, self.closed, self.tube)
         self._delta2 = (self.k0 / self.gain) ** 2
         self._il2 = 1.0 / self.decay**2
-        self._cache: tuple[float, ...] | None = None
+        self._cache: np.ndarray | None = None
 
     def with_speed(self, speed: Speed) -> Contour:
         """The same curve with another speed profile c(s) [m/s] (e.g. one that uses :meth:`curvature`)."""
@@ -336,49 +403,19 @@ class Contour(TaskField):
             y0, y1, y2 = y.tolist()
         f = self._closest.foot(self._cache, y0, y1, y2)
         self._cache = f
-        _, px, py, pz, tx, ty, tz, qx, qy, qz, c, cu, e, d2 = f
-        rx, ry, rz = y0 - px, y1 - py, y2 - pz
-        dd = d2 + self._delta2
-        phi = self.k0 / math.sqrt(dd)
-        psi = phi / dd
-        il2 = self._il2
-        w = math.exp(-d2 * il2)
-        na = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
-        ux, uy, uz = tx * na, ty * na, tz * na
-        cw = c * w
-        tq = ux * qx + uy * qy + uz * qz
-        g1, g2, g3 = phi * e, w * cu * e, cw * e * na
-        ax, ay, az = (
-            g1 * tx + g2 * ux + g3 * (qx - tq * ux),
-            g1 * ty + g2 * uy + g3 * (qy - tq * uy),
-            g1 * tz + g2 * uz + g3 * (qz - tq * uz),
-        )
-        k = 2.0 * cw * il2
-        bx, by, bz = psi * rx - k * ux, psi * ry - k * uy, psi * rz - k * uz
-        if self.dim == 2:
-            return np.array((cw * ux - phi * rx, cw * uy - phi * ry)), np.array(
-                (ax * tx + bx * rx - phi, ax * ty + bx * ry, ay * tx + by * rx, ay * ty + by * ry - phi)
-            ).reshape(2, 2)
-        return np.array((cw * ux - phi * rx, cw * uy - phi * ry, cw * uz - phi * rz)), np.array(
-            (
-                ax * tx + bx * rx - phi,
-                ax * ty + bx * ry,
-                ax * tz + bx * rz,
-                ay * tx + by * rx,
-                ay * ty + by * ry - phi,
-                ay * tz + by * rz,
-                az * tx + bz * rx,
-                az * ty + bz * ry,
-                az * tz + bz * rz - phi,
-            )
-        ).reshape(3, 3)
+        m = self.dim
+        nu, D = np.empty(m), np.empty((m, m))
+        contour_field(f, y0, y1, y2, self.k0, self._delta2, self._il2, nu, D)
+        return nu, D
 
     # ------------------------------------------------------------ geometry for users, plots and metrics
     def project(self, Y: Any) -> tuple[FloatArray, FloatArray]:
         """(s*, d) of each row of Y (n, dim): arc length [m] of the closest point and distance [m].
 
-        On the contour itself (an open path's straight extensions excluded); no
-        warm start, so it does not change the field's state.
+        On the contour itself (an open path's straight extensions excluded). On
+        a closed contour each row starts Newton from the previous row's foot
+        (a global search where that does not land inside the tube); it does
+        not change the field's own warm start.
         """
         Y = np.asarray(Y, dtype=float)
         if Y.ndim != 2 or Y.shape[1] != self.dim:
@@ -389,8 +426,13 @@ class Contour(TaskField):
             raise NonFiniteError("Y contains NaN or infinity", "Y")
         s, d = np.empty(len(Y)), np.empty(len(Y))
         Y3 = np.hstack([Y, np.zeros((len(Y), 3 - self.dim))])
+        cp, prev = self._closest, None
+        f: Any
         for i, (y0, y1, y2) in enumerate(Y3.tolist()):
-            f = self._closest.search(y0, y1, y2, 0.0, self.length)
+            if self.closed:  # row after row from the last foot, as the field: exact within the tube
+                prev = f = cp.foot(prev, y0, y1, y2)
+            else:  # (the field's foot may lie on the straight extensions beyond the ends)
+                f = cp.search(y0, y1, y2, 0.0, self.length)
             s[i] = f[0] % self.length if self.closed else f[0]
             d[i] = math.sqrt(f[13])
         return s, d
