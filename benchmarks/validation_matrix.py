@@ -58,6 +58,9 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "validation.md"
 BEGIN, END = "<!-- validation-matrix: begin (generated) -->", "<!-- validation-matrix: end -->"
 
 UR_Q0 = (0.0, -1.2, 1.6, -1.97, -1.57, 0.0)
+#: the UR3 reaches less far: from UR_Q0 the tool axis's flow crosses a singular configuration (the
+#: stretched elbow on the circle's far side, σ_min of the pose rows 0.000); from here it keeps 0.10
+UR3_Q0 = (0.0, -1.4, 2.2, -2.37, -1.57, 0.0)
 #: the Bravo 7 is an underwater arm (9 N m joints): in air most postures need more than its limits
 #: to hold against gravity (the tuner says so); this one needs under 40 % of them along the flow
 BRAVO_Q0 = (0.0, 0.46, 1.59, 0.0, 1.1, 0.0)
@@ -79,9 +82,9 @@ ARMS: dict[str, tuple[str, tuple[str, ...], tuple[float, ...]]] = {
     ),
     # a posture whose flows keep clear of the joint limits and of singular rows (σ_min >= 0.05)
     "talos_arm": ("gripper_left_base_link", ("gripper_left_joint",), (0.52, -1.63, -1.55, 0.96, -0.23, 0.29)),
-    "ur3": ("tool0", (), UR_Q0),
-    "ur3_gripper": ("tool0", (), UR_Q0),
-    "ur3_limited": ("tool0", (), UR_Q0),
+    "ur3": ("tool0", (), UR3_Q0),
+    "ur3_gripper": ("tool0", (), UR3_Q0),
+    "ur3_limited": ("tool0", (), UR3_Q0),
     "ur5": ("tool0", (), UR_Q0),
     "ur5_gripper": ("tool0", (), UR_Q0),
     "ur5_limited": ("tool0", (), UR_Q0),
