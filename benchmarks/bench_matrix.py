@@ -10,7 +10,7 @@ torque limits and backward-difference velocities:
   panda   Panda of example-robot-data, fingers locked (nq = nv = 7)
   ur5     UR5 of example-robot-data (nq = nv = 6)
   kinova  Kinova Jaco 2 (j2s6s200) of example-robot-data: joints 1, 4 and 6 are continuous
-          (nq = 9, nv = 6), so it runs ``engine="reference"`` (fastn needs nq = nv)
+          (nq = 9, nv = 6; fastn integrates them on the configuration manifold)
 
 Fields (task fields mapped by ``task_to_joint`` with a posture ``JointPointAttractor`` in the null
 space when the arm has joints left over):
@@ -92,8 +92,8 @@ ARMS = {
         0.01,
     ),
     "ur5": ("ur5", "tool0", (), (0.0, -1.2, 1.6, -1.97, -1.57, 0.0), 0.01),
-    # the suggested gains are slow on this arm (ξ ≈ 0.16 s, K_r ≈ 1.2 1/s): with 1 % Coulomb friction
-    # no controller breaks it away (every joint stuck, no RK4 step taken), hence 0.1 %
+    # 0.1 %: with the gains the tuner once suggested here (ξ ≈ 0.16 s, K_r ≈ 1.2 1/s) 1 % Coulomb friction
+    # stuck every joint (no RK4 step taken); kept so that the figures stay comparable across rounds
     "kinova": (
         "kinova",
         "j2s6s200_end_effector",

@@ -377,7 +377,7 @@ print(b.round(3))
 # %% [markdown]
 # ## 6. The paper's errata, in numbers
 #
-# Each item is computed here; the README's section "The paper's errata" quotes these numbers.
+# Each item is computed here; the section "The paper's errata" of docs/paper.md quotes these numbers.
 
 # %%
 KP, KI = vfc.tuning.pi_gains(0.025, paper.KR, n=2)

@@ -105,6 +105,9 @@ def test_every_page_is_built(built):
         "notebooks/05_why_velocity_fields",
         "obstacles",
         "notebooks/06_obstacles",
+        "hardware",
+        "validation",
+        "api/hardware",
     ]
     missing = [p for p in pages if not (out / f"{p}.html").is_file()]
     assert not missing, missing
