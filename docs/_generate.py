@@ -13,8 +13,8 @@ Blocks (name: what it runs, where it goes):
 - ``readme-paper-table``, ``paper-table``: the four 20 s runs of ``vfc-pin paper`` (README.md,
   docs/paper.md);
 - ``errata``: the paper's errata in numbers, three more 20 s runs (docs/paper.md);
-- ``compare-table``: the runs of 30 s of ``vfc-pin compare`` (every controller in every case), every column the study returns
-  (docs/paper.md).
+- ``compare-table``: the 30 s runs of ``vfc-pin compare`` (every controller in every case), every column
+  the study returns (docs/paper.md).
 
 Figures (docs/images/): ``fig2_contour.png`` and ``fig4_velocity_error_link2.png`` from the paper runs,
 ``compare_paths.png`` from the compare study.
