@@ -36,7 +36,7 @@ def test_getting_started(capsys, tmp_path, monkeypatch):
     assert (Path(tempfile.gettempdir()) / "ur5.html").is_file()
     assert "of the normal; tip within" in out and ns["ts"]["max_orientation_error"] < np.deg2rad(1.0)
     assert "within" in out and ns["page"].is_file()
-    assert ns["arm"].visual_model.ngeoms == 7  # the UR5 URDF by its path: its meshes found ("Meshes")
+    assert ns["ur5_by_path"].visual_model.ngeoms == 7  # the UR5 URDF by its path: its meshes found ("Meshes")
 
 
 def test_simulation(capsys, tmp_path, monkeypatch):
