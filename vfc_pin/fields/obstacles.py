@@ -29,7 +29,7 @@ Smoothness, where the avoidance field works (outside the shape):
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from abc import ABC
 from collections.abc import Callable
 from typing import Any
 
@@ -202,9 +202,15 @@ class Obstacle(ABC):
             ) from None
         return _point(d, "motion(t)[0]"), _point(dd, "motion(t)[1]")
 
-    @abstractmethod
+    #: the slices of the parameter vector that hold points, moved with the shape
+    _points: tuple[slice, ...] = (slice(0, 3),)
+
     def _moved(self, d: FloatArray) -> FloatArray:
-        """The parameter vector of the shape displaced by d."""
+        """The parameter vector of the shape displaced by d [m] (its points in :attr:`_points`)."""
+        P = self._P.copy()
+        for sl in self._points:
+            P[sl] += d
+        return P
 
     def parameters(self, t: float = 0.0) -> FloatArray:
         """The parameter vector (:data:`NPARAM`,) of :func:`shape_distance` at time t [s]."""
@@ -258,11 +264,6 @@ class Sphere(Obstacle):
         P[0:3], P[3] = self.center, self.radius
         self._P = P
 
-    def _moved(self, d: FloatArray) -> FloatArray:
-        P = self._P.copy()
-        P[0:3] += d
-        return P
-
     def __repr__(self) -> str:
         """Centre and radius."""
         return f"Sphere(center={self.center.tolist()}, radius={self.radius:g})"
@@ -272,6 +273,7 @@ class Capsule(Obstacle):
     """The points within R [m] > 0 of the segment a–b [m]: φ = dist(x, [a, b]) − R (a = b: a sphere)."""
 
     kind = CAPSULE
+    _points = (slice(0, 3), slice(3, 6))  # a and b
 
     def __init__(self, a: Any, b: Any, radius: float, motion: Motion | None = None) -> None:
         """Check the end points (3,) [m] and the radius > 0 [m]; ``motion`` as in :class:`Obstacle`."""
@@ -281,12 +283,6 @@ class Capsule(Obstacle):
         P = np.zeros(NPARAM)
         P[0:3], P[3:6], P[6] = self.a, self.b, self.radius
         self._P = P
-
-    def _moved(self, d: FloatArray) -> FloatArray:
-        P = self._P.copy()
-        P[0:3] += d
-        P[3:6] += d
-        return P
 
     def __repr__(self) -> str:
         """End points and radius."""
@@ -335,11 +331,6 @@ class Box(Obstacle):
         P = np.zeros(NPARAM)
         P[0:3], P[3:6], P[6], P[7:16] = self.center, h - r, r, R.reshape(-1)
         self._P = P
-
-    def _moved(self, d: FloatArray) -> FloatArray:
-        P = self._P.copy()
-        P[0:3] += d
-        return P
 
     def __repr__(self) -> str:
         """Centre, half extents and rounding."""
