@@ -78,6 +78,37 @@ def holds(B: np.ndarray, r: np.ndarray, limit: np.ndarray) -> bool:
 
 
 @law
+def _rk4_next(
+    B: np.ndarray,
+    a: np.ndarray,
+    n: int,
+    keep_a: int,
+    keep_v: int,
+    hv: float,
+    hq: float,
+    dq_row: int,
+    vs: bool,
+) -> None:
+    """One inner stage of :func:`rk4_stage`: a (masked by FREE) into row ``keep_a``, then the next stage's.
+
+    v = v + hv a (also into row ``keep_v`` unless it is −1), position
+    q + hq B[dq_row] (or that increment in DQ) and torque.
+    """
+    for i in range(n):
+        ai = a[i] * B[FREE, i]
+        B[keep_a, i] = ai
+        vn = B[V, i] + hv * ai
+        if keep_v >= 0:
+            B[keep_v, i] = vn
+        if vs:
+            B[QS, i] = B[Q, i] + hq * B[dq_row, i]
+        else:
+            B[DQ, i] = hq * B[dq_row, i]
+        B[VS, i] = vn
+        B[TS, i] = B[TE, i] - B[FV, i] * vn
+
+
+@law
 def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float, vs: bool) -> int:
     """Stage k (0–3) of one classical RK4 step of length h from (B[Q], B[V]), given q̈ = a of stage k.
 
@@ -91,43 +122,14 @@ def rk4_stage(B: np.ndarray, a: np.ndarray, k: int, h: float, vs: bool) -> int:
     """
     n = a.shape[0]
     hh = 0.5 * h
-    if k == 0:
-        for i in range(n):
-            ai = a[i] * B[FREE, i]
-            B[A1, i] = ai
-            v2 = B[V, i] + hh * ai
-            B[X2, i] = v2
-            if vs:
-                B[QS, i] = B[Q, i] + hh * B[V, i]
-            else:
-                B[DQ, i] = hh * B[V, i]
-            B[VS, i] = v2
-            B[TS, i] = B[TE, i] - B[FV, i] * v2
+    if k == 0:  # a1; v2 = v + h/2 a1 (kept in X2), from q by h/2 v
+        _rk4_next(B, a, n, A1, X2, hh, hh, V, vs)
         return 0
-    if k == 1:
-        for i in range(n):
-            ai = a[i] * B[FREE, i]
-            B[X4, i] = ai  # a2
-            v3 = B[V, i] + hh * ai
-            B[X3, i] = v3
-            if vs:
-                B[QS, i] = B[Q, i] + hh * B[X2, i]
-            else:
-                B[DQ, i] = hh * B[X2, i]
-            B[VS, i] = v3
-            B[TS, i] = B[TE, i] - B[FV, i] * v3
+    if k == 1:  # a2 (in X4); v3 = v + h/2 a2 (kept in X3), from q by h/2 v2
+        _rk4_next(B, a, n, X4, X3, hh, hh, X2, vs)
         return 0
-    if k == 2:
-        for i in range(n):
-            ai = a[i] * B[FREE, i]
-            B[X5, i] = ai  # a3
-            v4 = B[V, i] + h * ai
-            if vs:
-                B[QS, i] = B[Q, i] + h * B[X3, i]
-            else:
-                B[DQ, i] = h * B[X3, i]
-            B[VS, i] = v4
-            B[TS, i] = B[TE, i] - B[FV, i] * v4
+    if k == 2:  # a3 (in X5); v4 = v + h a3, from q by h v3
+        _rk4_next(B, a, n, X5, -1, h, h, X3, vs)
         return 0
     h6 = h / 6.0
     stops = 0
