@@ -11,7 +11,7 @@ import numpy as np
 
 from .._checks import FloatArray, fast_vector, positive_scalar
 from ..exceptions import ControllerStateError, InputError
-from ..fields.base import JointField
+from ..fields.base import JointField, joint_velocity
 from .saturation import apply_limits, check_limits
 
 
@@ -52,6 +52,15 @@ class Controller(ABC):
         self.field = field
         self.nq, self.nv = field.nq, field.nv
         self.sample_time = 0.0 if sample_time is None else positive_scalar(sample_time, "sample_time", "s")
+        self._timed = field.is_timed()
+        if self._timed and sample_time is None:
+            raise InputError(
+                f"sample_time must be given [s]: the field {type(field).__name__} depends on time (a moving "
+                "obstacle), and the controller places it at t = k sample_time",
+                "sample_time",
+            )
+        #: samples stepped since reset: the field's time is k T_s at the next step
+        self.k = 0
         self.torque_limits = check_limits(torque_limits, self.nv)
         self._ready = False
         z = np.zeros(self.nv)
@@ -65,10 +74,20 @@ class Controller(ABC):
         return fast_vector(q, self.nq, "q", "(nq,)"), fast_vector(v, self.nv, "v", "(nv,)")
 
     def _checked_reset(self, q: Any, v: Any) -> tuple[FloatArray, FloatArray]:
-        """Check the first measurement and mark the controller ready."""
+        """Check the first measurement, mark the controller ready, restart the clock (timed field: t = 0)."""
         q, v = fast_vector(q, self.nq, "q", "(nq,)"), fast_vector(v, self.nv, "v", "(nv,)")
         self._ready = True
+        self.k = 0
+        if self._timed:
+            self.field.set_time(0.0)
         return q, v
+
+    def _field_now(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(ϑ, β) of the field at this sample, checked: a timed field placed at t = k T_s first; k ← k + 1."""
+        if self._timed:
+            self.field.set_time(self.k * self.sample_time)
+        self.k += 1
+        return joint_velocity(self.field, q, v)
 
     @abstractmethod
     def reset(self, q: Any, v: Any) -> None:

@@ -10,7 +10,7 @@ import pinocchio as pin
 from .._checks import FloatArray, gain_matrix, positive_scalar, same_dims
 from .._checks import robot as check_robot
 from .._compiled import law, matvec
-from ..fields.base import JointField, joint_velocity
+from ..fields.base import JointField
 from ..robot import COULOMB_WIDTH
 from ._friction import FRICTION_CODES, compensation, friction_option
 from .base import Controller, Kernel, overrides_law
@@ -111,7 +111,7 @@ class InverseDynamicsVFC(Controller):
     def _sample(self, q: FloatArray, v: FloatArray) -> int:
         """(4) on the buffer: the field, :func:`exact_acceleration`, RNEA, :func:`exact_torque`."""
         C, r = self._C, self.robot
-        C[THETA], C[BETA] = joint_velocity(self.field, q, v)
+        C[THETA], C[BETA] = self._field_now(q, v)
         exact_acceleration(v, C, self.Kr)
         tau = pin.rnea(r.model, r.data, q, v, C[ACC])
         return exact_torque(  # type: ignore[no-any-return]

@@ -12,7 +12,7 @@ from .._checks import FloatArray, positive_scalar, same_dims
 from .._compiled import inverse, law, matvec
 from .._linalg import symmetric_from_upper
 from ..exceptions import InputError
-from ..fields.base import JointField, joint_velocity
+from ..fields.base import JointField
 from ..robot import COULOMB_WIDTH
 from ._friction import FRICTION_CODES, compensation, friction_option
 from .base import Controller, Kernel, overrides_law
@@ -232,7 +232,7 @@ class PassiveVFC(Controller):
 
     def _sample(self, q: FloatArray, v: FloatArray) -> int:
         """One sample on the buffer: the field, M, C and g from Pinocchio, then :func:`passive_law`."""
-        theta, beta = joint_velocity(self.field, q, v)
+        theta, beta = self._field_now(q, v)
         r = self.robot
         B = self._B
         B[THETA], B[BETA] = theta, beta

@@ -257,7 +257,7 @@ class _ObserverVFC(Controller):
 
     def _sample(self, q: FloatArray, v: FloatArray) -> int:
         """One sample on the signal buffer (the state in its row STATE): the field, M̄(q), φ̄, the law."""
-        theta, beta = joint_velocity(self.field, q, v)
+        theta, beta = self._field_now(q, v)
         if self.Mbar_fn is not None:
             self._load_mbar(q)
         C = self._C

@@ -619,10 +619,18 @@ class AvoidField(JointField):
         )
 
     # ------------------------------------------------------------------ time
+    def is_timed(self) -> bool:
+        """Whether an obstacle moves (or the wrapped field depends on time): controllers then set the time."""
+        return bool(self._moving) or super().is_timed()
+
     def set_time(self, t: float) -> None:
-        """Place moving obstacles at time t [s] (no effect on fixed ones)."""
+        """Place moving obstacles at time t [s] (no effect on fixed ones), and the wrapped field at t."""
         self.time = real(t, "t", "s")
         self._place()
+        super().set_time(self.time)
+
+    def _wrapped_fields(self) -> tuple[JointField, ...]:
+        return (self.field,)
 
     def _place(self) -> None:
         for i in self._moving:

@@ -56,6 +56,28 @@ class JointField(ABC):
         check them first.
         """
 
+    # Time: a field may depend on t as well as q (a moving obstacle). The controllers place it.
+    def is_timed(self) -> bool:
+        """Whether ϑ depends on time t [s] as well as on q (False here; e.g. an obstacle that moves).
+
+        For a timed field every controller calls :meth:`set_time` with its
+        sample's time t = k T_s (k counted from ``reset``) before it evaluates
+        the field, in every engine and in :func:`vfc_pin.hardware.run`; β then
+        includes ∂ϑ/∂t. A subclass that depends on time overrides both methods.
+        A field built on other joint fields (a mapping's null-space field, a
+        wrapped field) is timed when one of them is, and passes the time on.
+        """
+        return any(f.is_timed() for f in self._wrapped_fields())
+
+    def set_time(self, t: float) -> None:
+        """Evaluate the field at time t [s] from now on (passed on to the joint fields it is built on)."""
+        for f in self._wrapped_fields():
+            f.set_time(t)
+
+    def _wrapped_fields(self) -> tuple[JointField, ...]:
+        """The joint fields this one is built on (none here; a mapping's null-space field, a wrapped one)."""
+        return ()
+
     def velocity(self, q: Any) -> FloatArray:
         """ϑ(q), (nv,) [rad/s]; q is Pinocchio's configuration, (nq,)."""
         q = vector(q, self.nq, "q", "(nq,)")

@@ -283,6 +283,9 @@ class PoseToJointField(JointField):
         self.last_singular = False
         self._zero, self._I3 = np.zeros(robot.nv), np.eye(3)
 
+    def _wrapped_fields(self) -> tuple[JointField, ...]:
+        return () if self.nullspace is None else (self.nullspace,)
+
     def task_field(self) -> TaskField:
         """The position part ν (for distances to its curve and the viewer's overlays)."""
         return self.field.position

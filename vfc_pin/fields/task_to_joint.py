@@ -144,6 +144,9 @@ class TaskToJointField(JointField):
         self.last_singular = False
         self._zero = np.zeros(robot.nv)
 
+    def _wrapped_fields(self) -> tuple[JointField, ...]:
+        return () if self.nullspace is None else (self.nullspace,)
+
     def task_field(self) -> TaskField:
         """The task field ν."""
         return self.field

@@ -29,6 +29,17 @@ def progress_bar(total: int, progress: bool | None) -> Any:
     return tqdm(total=total, unit="sample", delay=0.0 if progress else 2.0, leave=False, mininterval=0.5)
 
 
+def _velocities(field: Any, Q: FloatArray, Ts: float) -> FloatArray:
+    """ϑ at each row of Q; a timed field at each sample's time k T_s, left at the last (as the run was)."""
+    if not field.is_timed():
+        return np.asarray(field.velocities(Q), dtype=float)
+    out = np.empty((Q.shape[0], field.nv))
+    for k in range(Q.shape[0]):
+        field.set_time(k * Ts)
+        out[k] = field.velocities(Q[k : k + 1])[0]
+    return out
+
+
 def assemble(
     plant: Robot, controller: Controller, Ts: float, tr: Trace, limits: FloatArray | None
 ) -> SimulationResult:
@@ -59,7 +70,7 @@ def assemble(
     if tr.TH is not None:
         theta = tr.TH[:n].copy()
     elif n:
-        theta = np.asarray(field.velocities(Q), dtype=float)
+        theta = _velocities(field, Q, Ts)
     else:
         theta = np.empty_like(V)
     info: dict[str, Any] = {}

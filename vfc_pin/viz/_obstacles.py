@@ -4,7 +4,8 @@ When the scene's joint field is an :class:`~vfc_pin.fields.AvoidField`, the scen
 :data:`OBSTACLES` each obstacle (solid), its margin (a translucent shell, the shape grown by the margin)
 and, per obstacle, a bar from the closest point of the links to the closest point of the obstacle, moved
 with the robot in the live viewer and in the replay's animation. Moving obstacles are drawn where they are
-at the field's ``time``. Imports meshcat: reached only through :mod:`._scene`.
+at the field's ``time`` in the live viewer, and move with the frames' times in the replay. Imports
+meshcat: reached only through :mod:`._scene`.
 """
 
 from __future__ import annotations
@@ -47,24 +48,37 @@ def _y_to(d: FloatArray) -> FloatArray:
     return np.asarray(R @ np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))  # +y -> +x -> d
 
 
-def _draw_shape(vis: meshcat.Visualizer, path: str, shape: Obstacle, grow: float, mat: Any, t: float) -> None:
-    """``shape`` grown by ``grow`` [m] at ``path`` (a box: half extents grown, rounding drawn square)."""
+def _anchor(shape: Obstacle, t: float) -> FloatArray:
+    """The shape's scene node at time t [s]: its centre (sphere, box) or displacement (capsule) [m]."""
     d = shape.displacement(t)[0]
+    if isinstance(shape, (Sphere, Box)):
+        return np.asarray(shape.center + d)
+    return d
+
+
+def _draw_shape(vis: meshcat.Visualizer, path: str, shape: Obstacle, grow: float, mat: Any, t: float) -> None:
+    """``shape`` grown by ``grow`` [m] at ``path`` (a box: half extents grown, rounding drawn square).
+
+    The node at ``path`` carries the shape's motion (:func:`_anchor`), so that the replay moves a moving
+    obstacle with one position track.
+    """
+    p = _anchor(shape, t)
     if isinstance(shape, Sphere):
         vis[path].set_object(mg.Sphere(shape.radius + grow), mat)
-        vis[path].set_transform(_pose(np.eye(3), shape.center + d))
+        vis[path].set_transform(_pose(np.eye(3), p))
     elif isinstance(shape, Box):
         vis[path].set_object(mg.Box(2.0 * (shape.half_extents + grow)), mat)
-        vis[path].set_transform(_pose(shape.rotation, shape.center + d))
+        vis[path].set_transform(_pose(shape.rotation, p))
     elif isinstance(shape, Capsule):
-        a, b, r = shape.a + d, shape.b + d, shape.radius + grow
+        a, b, r = shape.a, shape.b, shape.radius + grow
+        vis[path].set_transform(_pose(np.eye(3), p))
         L = float(np.linalg.norm(b - a))
         if L > 0.0:
             vis[f"{path}/body"].set_object(mg.Cylinder(L, r), mat)
             vis[f"{path}/body"].set_transform(_pose(_y_to(b - a), 0.5 * (a + b)))
-        for name, p in (("a", a), ("b", b)):
+        for name, c in (("a", a), ("b", b)):
             vis[f"{path}/{name}"].set_object(mg.Sphere(r), mat)
-            vis[f"{path}/{name}"].set_transform(_pose(np.eye(3), p))
+            vis[f"{path}/{name}"].set_transform(_pose(np.eye(3), c))
 
 
 def draw(vis: meshcat.Visualizer, field: AvoidField, size: float) -> None:
@@ -98,17 +112,34 @@ def place(vis: meshcat.Visualizer, field: AvoidField, q: FloatArray) -> None:
 
 
 def clips(
-    vis: meshcat.Visualizer, field: AvoidField, qs: FloatArray, keys: list[int], fps: float
+    vis: meshcat.Visualizer, field: AvoidField, qs: FloatArray, ts: FloatArray, keys: list[int], fps: float
 ) -> dict[Any, AnimationClip]:
-    """The segments' animation tracks over the frames' configurations ``qs`` (the replay)."""
+    """The animation tracks over the frames (configurations ``qs`` at times ``ts`` [s]).
+
+    The closest-point segments, and the shapes and margins of moving obstacles; the field's time is
+    restored after.
+    """
     nf, m = len(qs), len(field.obstacles)
     pos, quat, scale = np.empty((m, nf, 3)), np.empty((m, nf, 4)), np.ones((m, nf, 3))
-    for k, q in enumerate(qs):
-        for j, (a, b, _) in enumerate(field.closest_points(q)):
-            pos[j, k], quat[j, k], scale[j, k, 0] = _bar(a, b)
-    return {
+    timed, keep = field.is_timed(), field.time
+    try:
+        for k, q in enumerate(qs):
+            if timed:
+                field.set_time(float(ts[k]))
+            for j, (a, b, _) in enumerate(field.closest_points(q)):
+                pos[j, k], quat[j, k], scale[j, k, 0] = _bar(a, b)
+    finally:
+        if timed:
+            field.set_time(keep)
+    out = {
         vis[f"{OBSTACLES}/{j}/closest"].path: clip(
             keys, fps, position=pos[j], quaternion=quat[j], scale=scale[j]
         )
         for j in range(m)
     }
+    for j, shape in enumerate(field.obstacles):
+        if shape.moving:
+            track = np.array([_anchor(shape, float(t)) for t in ts])
+            for part in ("shape", "margin"):
+                out[vis[f"{OBSTACLES}/{j}/{part}"].path] = clip(keys, fps, position=track)
+    return out

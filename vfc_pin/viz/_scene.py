@@ -447,5 +447,5 @@ class Scene:
                 scale=np.full((nf, 3), self.axis_length),
             )
         if self.avoid is not None:
-            clips.update(_obstacles.clips(self.vis, self.avoid, frames.q, keys, fps))
+            clips.update(_obstacles.clips(self.vis, self.avoid, frames.q, frames.time, keys, fps))
         return Animation(clips=clips, default_framerate=fps)
