@@ -135,7 +135,7 @@ def test_computed_torque_tracks_the_timed_circle_on_an_exact_plant(arm, jf, star
     # zero-order hold's error (8e-5 m measured), below one sample of travel c0 T_s = 2.5e-4 m
     assert err[res.t >= 3.0].max() < 0.1 * TS
     assert err[0] == pytest.approx(0.0, abs=1e-12) and err.max() < 0.02
-    assert res.info["engine"] == "reference"
+    assert res.info["engine"] == "fastn"
     assert (
         np.all(np.isfinite(res.distance)) and res.distance.max() < 2e-3
     )  # the recorder measured the contour
@@ -239,31 +239,44 @@ def test_the_retimed_clock_advances_by_its_rate_and_the_fixed_one_by_the_sample(
         PIDTracker(traj, arm, jf, MBAR, retime=0.0)
 
 
-def test_a_retimed_tracker_runs_on_the_reference_loop_and_auto_picks_it(arm, jf, start):
-    """The trackers have no compiled kernel (kernel() is None): ``auto`` falls back to the reference loop, the
-    same run bit for bit; ``engine="fastn"`` says why it cannot."""
+@pytest.mark.parametrize("cls", ["pid", "ct"])
+@pytest.mark.parametrize("retime", [None, 5e-3])
+def test_the_trackers_run_on_fastn_bit_for_bit_with_the_reference_loop(arm, jf, start, cls, retime):
+    """The trackers' kernels are their step's own bodies: fastn gives the reference loop's run bit for
+    bit (internals, clock and the recorder's contour measures included); a subclass that overrides the
+    law gets the reference loop."""
     traj, q0 = start
     lim = np.array([45.8, 15.0])
 
-    def run(engine):
-        c = PIDTracker(traj, arm, jf, MBAR, torque_limits=lim, retime=5e-3)
-        assert c.kernel() is None
-        return vfc.simulate(
-            arm,
-            c,
-            q0,
-            duration=1.0,
-            friction=True,
-            velocity="backward_difference",
-            torque_limits=lim,
-            engine=engine,
-        )
+    def make():
+        if cls == "pid":
+            return PIDTracker(traj, arm, jf, MBAR, torque_limits=lim, retime=retime)
+        return ComputedTorqueTracker(traj, arm, jf, sample_time=TS, torque_limits=lim, retime=retime)
 
-    auto, ref = run("auto"), run("reference")
-    assert auto.info["engine"] == ref.info["engine"] == "reference"
-    np.testing.assert_array_equal(auto.q, ref.q)
-    np.testing.assert_array_equal(auto.internals["clock"], ref.internals["clock"])
+    def run(c, engine, **kw):
+        return vfc.simulate(arm, c, q0, duration=1.0, friction=True, torque_limits=lim, engine=engine, **kw)
+
+    for kw in ({}, {"velocity": "backward_difference", "encoder_counts": (4096, 4096)}):
+        auto, ref = run(make(), "auto", **kw), run(make(), "reference", **kw)
+        assert auto.info["engine"] == "fastn" and ref.info["engine"] == "reference"
+        for name in ("q", "v", "tau", "tau_command", "desired_velocity", "distance"):
+            np.testing.assert_array_equal(getattr(auto, name), getattr(ref, name), err_msg=name)
+        assert auto.internals.keys() == ref.internals.keys()
+        for name in ref.internals:
+            np.testing.assert_array_equal(auto.internals[name], ref.internals[name], err_msg=name)
     clock = ref.internals["clock"][:, 0]
-    assert np.all(np.diff(clock) > 0) and clock[-1] < ref.t[-1]  # it ran slower than time, never backwards
-    with pytest.raises(InputError, match="kernel"):
-        run("fastn")
+    if retime is None:
+        np.testing.assert_allclose(clock, ref.t, rtol=0, atol=1e-12)
+    else:
+        assert np.all(np.diff(clock) > 0) and clock[-1] < ref.t[-1]  # slower than time, never backwards
+    # the recorder measures the contour's field, not the tracker's ϑ_t
+    assert np.allclose(ref.desired_velocity, jf.velocities(ref.q))
+
+    class Own(type(make())):
+        def step(self, q, v):
+            return super().step(q, v)
+
+    own = Own.__new__(Own)
+    own.__dict__.update(make().__dict__)
+    assert own.kernel() is None
+    assert run(own, "auto").info["engine"] == "reference"

@@ -40,6 +40,9 @@ class Controller(ABC):
     field: JointField
     sample_time: float
     torque_limits: FloatArray | None
+    #: whether ``desired_velocity`` after a step is the field's ϑ at the measured q (a tracker's ϑ_t is
+    #: not): with exact sensors the simulator then records it instead of evaluating the field again
+    desired_velocity_is_field: bool = True
 
     def __init__(self, field: JointField, sample_time: float | None, torque_limits: Any) -> None:
         """Check the field, sample time and limits common to every controller."""
@@ -156,7 +159,8 @@ class Kernel:
     sample with one copy of ``C``; ``names`` and ``rows`` (a row, or (row, width) for
     a signal of ``width`` entries in its first columns) say where the
     controller's :meth:`Controller.internals` are, ``tau_command``, ``tau`` and
-    ``theta`` where τ_c, sat(τ_c) and ϑ are. ``sync()`` writes the state the
+    ``theta`` where τ_c, sat(τ_c) and ϑ are (``theta`` −1: the law's velocity is not its
+    field's ϑ(q), as a tracker's ϑ_t; the recorder computes ϑ). ``sync()`` writes the state the
     controller's own ``step`` would have left back into it (called once,
     after the run, also when the user's code raised).
     """

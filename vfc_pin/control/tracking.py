@@ -60,7 +60,7 @@ from ..robot import COULOMB_WIDTH
 from . import inverse_dynamics as ex
 from . import robust as rb
 from ._friction import FRICTION_CODES, friction_option
-from .base import Controller
+from .base import Controller, Kernel, overrides_law
 from .trajectory import Trajectory, retimed_reference
 
 if TYPE_CHECKING:
@@ -69,10 +69,15 @@ if TYPE_CHECKING:
 
 #: a tracker's J is singular where 1/‖J⁻¹‖_F < this [m/rad] (the VFC mapping's default sigma_min)
 SIGMA_MIN = 1e-6
+# The trackers' own rows after their law's buffer rows: y_d, e_y (task_dim = nv), the clock s and ṡ.
+_YD, _EY, _CLOCK, _RATE = range(4)
+_EXTRA = 4
 
 
 class _TimedTracker(Controller):
     """What both trackers share: the trajectory, the kinematic model, K_ϑ, K_r, the clock and ϑ_t."""
+
+    desired_velocity_is_field = False  # ϑ_t, not the recording field's ϑ(q)
 
     def __init__(
         self,
@@ -113,6 +118,7 @@ class _TimedTracker(Controller):
         self.clock, self.clock_rate, self._step_clock = 0.0, 1.0, 0.0
         m = robot.task_dim
         self.y_d, self.e_y = np.zeros(m), np.zeros(m)
+        self._er_row = self._beta_row = 0  # the law's rows of e_r and β in its buffer (each tracker's)
 
     def timed_field(self, q: FloatArray, v: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
         """(ϑ_t [rad/s], β_t [rad/s²]) at (q, v) and time t [s]: the timed joint velocity and its rate.
@@ -140,6 +146,18 @@ class _TimedTracker(Controller):
         beta = Jinv @ (ydd_d + Kt @ (yd_d - J @ v) - Jd @ theta)
         self.y_d, self.e_y = y_d, e_y
         return theta, beta
+
+    def _record(self, C: FloatArray, rows: int) -> None:
+        """The tracker's own signals into the buffer's rows from ``rows`` on: y_d, e_y, the clock s and ṡ."""
+        C[rows + _YD], C[rows + _EY] = self.y_d, self.e_y
+        C[rows + _CLOCK, 0], C[rows + _RATE, 0] = self.clock, self.clock_rate
+
+    def _tracker_rows(self, rows: int) -> tuple[tuple[str, ...], tuple[int | tuple[int, int], ...]]:
+        """The names and buffer rows of the internals both trackers share (their order in ``internals``)."""
+        return (
+            ("e_r", "beta", "y_d", "e_y", "clock", "clock_rate"),
+            (self._er_row, self._beta_row, rows + _YD, rows + _EY, (rows + _CLOCK, 1), (rows + _RATE, 1)),
+        )
 
     def _common_internals(self) -> dict[str, FloatArray]:
         return {
@@ -214,14 +232,37 @@ class ComputedTorqueTracker(_TimedTracker):
         self.friction_model = friction_option(friction)
         self.friction = self.friction_model is not None
         self.coulomb_width = positive_scalar(coulomb_width, "coulomb_width", "rad/s")
-        C = self._C = np.zeros((ex.C_ROWS, self.nv))
+        C = self._C = np.zeros((ex.C_ROWS + _EXTRA, self.nv))
         C[ex.FV], C[ex.FC] = robot.viscous_friction, robot.coulomb_friction
         C[ex.LIM] = np.inf if self.torque_limits is None else self.torque_limits
+        self._er_row, self._beta_row = ex.ER, ex.BETA
 
     def reset(self, q: Any, v: Any) -> None:
         """Restart the clock at t = 0 (q [rad], v [rad/s] the first measurement, checked)."""
         self._checked_reset(q, v)
         self._restart_clock()
+
+    def _sample(self, q: FloatArray, v: FloatArray) -> int:
+        """One sample on the buffer at the clock s: ϑ_t, β_t, then (4)'s bodies; the clock advances."""
+        C, r = self._C, self.robot
+        C[ex.THETA], C[ex.BETA] = self.timed_field(q, v, self.clock)
+        self._record(C, ex.C_ROWS)
+        ex.exact_acceleration(v, C, self.Kr)
+        code = ex.exact_torque(
+            pin.rnea(r.model, r.data, q, v, C[ex.ACC]),
+            v,
+            C,
+            FRICTION_CODES[self.friction_model],
+            1.0 / self.coulomb_width,
+            self.torque_limits is not None,
+        )
+        self._advance_clock()
+        return int(code)
+
+    def _publish(self) -> None:
+        C = self._C
+        self.desired_velocity, self.beta, self.e_r = C[ex.THETA].copy(), C[ex.BETA].copy(), C[ex.ER].copy()
+        self.tau_command, self.tau = C[ex.TAUC].copy(), C[ex.TAU].copy()
 
     def step(self, q: Any, v: Any) -> FloatArray:
         """One sample at the clock s (t = k T_s, or re-timed): τ = RNEA(q, v, β_t + K_r e_r) (+ τ_f(v)) [N m].
@@ -230,25 +271,24 @@ class ComputedTorqueTracker(_TimedTracker):
         :func:`~vfc_pin.control.inverse_dynamics.exact_torque`) on ϑ_t.
         """
         q, v = self._checked(q, v)
-        C, r = self._C, self.robot
-        C[ex.THETA], C[ex.BETA] = self.timed_field(q, v, self.clock)
-        ex.exact_acceleration(v, C, self.Kr)
-        ex.exact_torque(
-            pin.rnea(r.model, r.data, q, v, C[ex.ACC]),
-            v,
-            C,
-            FRICTION_CODES[self.friction_model],
-            1.0 / self.coulomb_width,
-            self.torque_limits is not None,
-        )
-        self.desired_velocity, self.beta, self.e_r = C[ex.THETA].copy(), C[ex.BETA].copy(), C[ex.ER].copy()
-        self.tau_command, self.tau = C[ex.TAUC].copy(), C[ex.TAU].copy()
-        self._advance_clock()
+        self._sample(q, v)
+        self._publish()
         return self.tau.copy()
 
     def internals(self) -> dict[str, FloatArray]:
         """e_r, β_t, y_d, e_y, the clock s [s] and its rate ṡ of the last step."""
         return self._common_internals()
+
+    def kernel(self) -> Kernel | None:
+        """(4)'s bodies on ϑ_t, on this tracker's buffer, for the compiled loop (``Controller.kernel``).
+
+        None when a subclass overrides ``step``, ``reset`` or ``internals``. Its ϑ_t is not the
+        recording field's ϑ(q): the recorder computes that (``theta`` −1).
+        """
+        if overrides_law(self, ComputedTorqueTracker):
+            return None
+        names, rows = self._tracker_rows(ex.C_ROWS)
+        return Kernel.around(self._C, self._sample, self._publish, names, rows, ex.TAUC, ex.TAU, -1)
 
     def __repr__(self) -> str:
         """Gains and trajectory."""
@@ -316,8 +356,9 @@ class PIDTracker(_TimedTracker):
         self.eta_bar = np.zeros(self.nv)
         K = self._K = np.zeros((7, self.nv, self.nv))
         K[rb.K_MBAR], K[rb.K_KR], K[rb.K_MINV] = self.Mbar, self.Kr, spd_inverse(self.Mbar)
-        C = self._C = np.zeros((rb.C_ROWS, self.nv))  # φ̄ = 0: no model of g or C
+        C = self._C = np.zeros((rb.C_ROWS + _EXTRA, self.nv))  # φ̄ = 0: no model of g or C
         C[rb.LIM] = np.inf if self.torque_limits is None else self.torque_limits
+        self._er_row, self._beta_row = rb.ER, rb.BETA
 
     def reset(self, q: Any, v: Any) -> None:
         """t = 0 and w(0) = −e_r(0), so that η̄(0) = 0 (q [rad], v [rad/s] the first measurement)."""
@@ -334,10 +375,17 @@ class PIDTracker(_TimedTracker):
         The law is the robust VFC's own body, :func:`~vfc_pin.control.robust.observer_law`, on ϑ_t.
         """
         q, v = self._checked(q, v)
+        self._C[rb.STATE] = self.w
+        self._sample(q, v)
+        self._publish()
+        return self.tau.copy()
+
+    def _sample(self, q: FloatArray, v: FloatArray) -> int:
+        """One sample on the buffer (w in its row STATE) at the clock s: ϑ_t, β_t, the observer's law."""
         C = self._C
         C[rb.THETA], C[rb.BETA] = self.timed_field(q, v, self.clock)
-        C[rb.STATE] = self.w
-        rb.observer_law(
+        self._record(C, rb.C_ROWS)
+        code = rb.observer_law(
             v,
             C,
             self._K,
@@ -348,17 +396,33 @@ class PIDTracker(_TimedTracker):
             self.torque_limits is not None,
             self.anti_windup,
         )
+        self._advance_clock()
+        return int(code)
+
+    def _publish(self) -> None:
+        C = self._C
         self.desired_velocity, self.beta = C[rb.THETA].copy(), C[rb.BETA].copy()
         self.e_r, self.eta_bar, self.w = C[rb.ER].copy(), C[rb.ETA].copy(), C[rb.STATE].copy()
         self.tau_command, self.tau = C[rb.TAUC].copy(), C[rb.TAU].copy()
-        self._advance_clock()
-        return self.tau.copy()
 
     def internals(self) -> dict[str, FloatArray]:
         """e_r, β_t, y_d, e_y, clock, clock_rate, η̄ (of the last step) and w (for the next)."""
         out = self._common_internals()
         out.update(eta_bar=self.eta_bar, w=self.w)
         return out
+
+    def kernel(self) -> Kernel | None:
+        """The robust law's body on ϑ_t, on this tracker's buffer, for the compiled loop.
+
+        None when a subclass overrides ``step``, ``reset`` or ``internals``; ``theta`` −1 as for
+        :meth:`ComputedTorqueTracker.kernel`.
+        """
+        if overrides_law(self, PIDTracker):
+            return None
+        self._C[rb.STATE] = self.w
+        names, rows = self._tracker_rows(rb.C_ROWS)
+        names, rows = names + ("eta_bar", "w"), rows + (rb.ETA, rb.STATE)
+        return Kernel.around(self._C, self._sample, self._publish, names, rows, rb.TAUC, rb.TAU, -1)
 
     def __repr__(self) -> str:
         """Gains and trajectory."""

@@ -243,7 +243,11 @@ def _theta_buffer(controller: Controller, old: Any, q: FloatArray, N: int) -> Fl
     is checked once against the field itself.
     """
     th = controller.desired_velocity
-    if th is old or np.shape(th) != (controller.nv,):
+    if (
+        not getattr(controller, "desired_velocity_is_field", True)
+        or th is old
+        or np.shape(th) != (controller.nv,)
+    ):
         return None
     th = np.asarray(th, dtype=float)
     if not np.allclose(th, controller.field.velocity(q), rtol=1e-9, atol=1e-12):

@@ -85,7 +85,8 @@ def run_fastn(
     tr.n = n
     tr.Q, tr.V, tr.Qm, tr.Vm = Q[:n], V[:n], QM[:n], VM[:n]
     tr.TC, tr.TA = R[:n, ctrl.tau_command], TA[:n]
-    tr.TH = R[:n, ctrl.theta] if sensors.exact else None  # ϑ at the true q only if the controller saw it
+    # ϑ at the true q only if the controller saw it, and its ϑ is its field's (not a tracker's ϑ_t: −1)
+    tr.TH = R[:n, ctrl.theta] if sensors.exact and ctrl.theta >= 0 else None
     tr.internals = {name: _column(R[:n], row) for name, row in zip(ctrl.names, ctrl.rows, strict=True)}
     tr.rk4_steps, tr.max_substeps = rk4_steps, max_substeps
     return tr
