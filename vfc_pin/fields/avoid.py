@@ -7,13 +7,16 @@ upper − q − δ); a = ∇h (nv,). The barrier condition of a control barrier
 function is ḣ = a·ϑ ≥ −γh, and the field adds one closed-form push per
 constraint to the wrapped ϑ₀::
 
-    x = −γ h − a·ϑ₀                 (how much ϑ₀ violates the condition)
+    a_N = a − J⁺J a, y = a_N·ϑ₀     (ϑ₀'s null-space motion along the constraint)
+    ϑ₁ = ϑ₀ − σ g(h) Y/(a·a_N + μ²) a_N, Y = (y − √(y² + ε²)) / 2   (the posture yields)
+    x = −γ h − a·ϑ₁                 (how much ϑ₁ violates the condition)
     S = (x + √(x² + ε²)) / 2         (a smooth max(x, 0), S ≥ max(x, 0))
     u = W a, n² = a·u + μ²           (W = I − (1 − ρ) J⁺J: the task's null space first)
-    t = ϑ₀ − (a·ϑ₀ / n²) u           (ϑ₀'s part along the boundary), T = √(‖t‖² + ε_t²)
-    ϑ = ϑ₀ + Σ g(h) [S/n² u + κ S/(n T) t]
+    t = ϑ₁ − (a·ϑ₁ / n²) u           (ϑ₁'s part along the boundary), T = √(‖t‖² + ε_t²)
+    ϑ = ϑ₀ + Σ [ϑ₁ − ϑ₀ + g(h) (S/n² u + κ S/(n T) t)]
 
-with g a C² gate: 1 for h ≤ D/2, 0 for h ≥ D (D the influence distance). So
+with g a C² gate: 1 for h ≤ D/2, 0 for h ≥ D (D the influence distance); σ = 0 and
+J = 0 on a square arm (no null space). So
 ϑ = ϑ₀ exactly (the same arrays) when every h ≥ D; ϑ is C¹ wherever the
 distances are C², and β = Dϑ·v is its exact derivative (:func:`avoid_correction`),
 from ḣ = a·v (+ ∂h/∂t for a moving obstacle), ȧ (the shape's Hessian, the
@@ -263,15 +266,22 @@ def _push(
     mu2: float,
     kappa: float,
     eps_t: float,
+    aN: FloatArray,
+    aNd: FloatArray,
+    sigma: float,
     th0: FloatArray,
     be0: FloatArray,
     theta: FloatArray,
     beta: FloatArray,
 ) -> None:
-    """One constraint's push λu + (b/T) t added to ϑ and its exact rate to β (module docstring).
+    """One constraint's yield e a_N and push λu + (b/T) t added to ϑ, their exact rates to β (module doc).
 
+    a_N = a − J⁺J a is the constraint's gradient in the task's null space (ȧ_N
+    its rate): with σ > 0, ϑ₀'s null-space motion against the constraint,
+    the smooth min Y of y = a_N·ϑ₀ and 0, is taken out first, e = −σ g Y / n_N²,
+    n_N² = a·a_N + μ², so the push acts on ϑ₁ = ϑ₀ + e a_N (σ = 0: ϑ₁ = ϑ₀).
     u = W a is the push direction in the metric W (u̇ its rate); λ = g S / n²,
-    n² = a·u + μ²; t = ϑ₀ − (a·ϑ₀/n²) u is ϑ₀'s part along the boundary,
+    n² = a·u + μ²; t = ϑ₁ − (a·ϑ₁/n²) u is ϑ₁'s part along the boundary,
     T = √(‖t‖² + ε_t²) and b = κ g S / n: the speed taken out along u is given
     back along t (κ = 0: none).
     """
@@ -279,10 +289,33 @@ def _push(
     if G == 0.0:
         return
     n = a.shape[0]
+    Gd = Gp * hd
+    e = ed = 0.0
+    if sigma > 0.0:
+        y = yd = nN2 = nN2d = 0.0
+        for i in range(n):
+            y += aN[i] * th0[i]
+            yd += aNd[i] * th0[i] + aN[i] * be0[i]
+            nN2 += a[i] * aN[i]
+            nN2d += ad[i] * aN[i] + a[i] * aNd[i]
+        nN2 += mu2
+        ry = np.sqrt(y * y + eps * eps)
+        Y = 0.5 * (y - ry)  # a smooth min(y, 0), Y ≤ min(y, 0)
+        Yd = 0.5 * (1.0 - y / ry) * yd
+        e = -sigma * G * Y / nN2
+        ed = -sigma * (Gd * Y + G * Yd) / nN2 - e * nN2d / nN2
+        for i in range(n):
+            theta[i] += e * aN[i]
+            beta[i] += ed * aN[i] + e * aNd[i]
+    th1 = np.empty(n)
+    be1 = np.empty(n)
+    for i in range(n):
+        th1[i] = th0[i] + e * aN[i]
+        be1[i] = be0[i] + ed * aN[i] + e * aNd[i]
     c = cd = au = aud = 0.0
     for i in range(n):
-        c += a[i] * th0[i]
-        cd += ad[i] * th0[i] + a[i] * be0[i]  # d/dt (a·ϑ₀)
+        c += a[i] * th1[i]
+        cd += ad[i] * th1[i] + a[i] * be1[i]  # d/dt (a·ϑ₁)
         au += a[i] * u[i]
         aud += ad[i] * u[i] + a[i] * ud[i]
     x = -gamma * h - c
@@ -290,7 +323,6 @@ def _push(
     r = np.sqrt(x * x + eps * eps)
     S = 0.5 * (x + r)
     Sd = 0.5 * (1.0 + x / r) * xd
-    Gd = Gp * hd
     n2 = au + mu2
     lam = G * S / n2
     lamd = (Gd * S + G * Sd) / n2 - lam * aud / n2
@@ -303,8 +335,8 @@ def _push(
     kd = cd / n2 - c * aud / (n2 * n2)
     tt = ttd = 0.0
     for i in range(n):
-        ti = th0[i] - k * u[i]
-        tdi = be0[i] - kd * u[i] - k * ud[i]
+        ti = th1[i] - k * u[i]
+        tdi = be1[i] - kd * u[i] - k * ud[i]
         tt += ti * ti
         ttd += 2.0 * ti * tdi
     T = np.sqrt(tt + eps_t * eps_t)
@@ -315,8 +347,8 @@ def _push(
     f = b / T
     fd = bd / T - b * Td / (T * T)
     for i in range(n):
-        ti = th0[i] - k * u[i]
-        tdi = be0[i] - kd * u[i] - k * ud[i]
+        ti = th1[i] - k * u[i]
+        tdi = be1[i] - kd * u[i] - k * ud[i]
         theta[i] += f * ti
         beta[i] += fd * ti + f * tdi
 
@@ -353,9 +385,10 @@ def avoid_correction(
     J_p = J_v + J_ω × p (column-wise), ṗ = J_p v and J̇_p = J̇_v + J̇_ω × p + J_ω × ṗ;
     against obstacle j: h = φ_j(p) − r − margin, a = J_pᵀ∇φ,
     ḣ = ∇φ·(ṗ − ḋ_j), ȧ = J̇_pᵀ∇φ + J_pᵀ∇²φ (ṗ − ḋ_j). A joint limit: a = ±e_i.
-    opts = (τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits), the scalars in one array.
+    opts = (τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits, σ), the scalars in one array. Jt, dJt
+    (m, nv): the task frame's Jacobian and its rate (m = 0 on a square arm: W = I, no null space).
     """
-    tau, D, gamma, eps, mu2, kappa, eps_t, lam_t, rho, DL = (
+    tau, D, gamma, eps, mu2, kappa, eps_t, lam_t, rho, DL, sigma = (
         opts[0],
         opts[1],
         opts[2],
@@ -366,6 +399,7 @@ def avoid_correction(
         opts[7],
         opts[8],
         opts[9],
+        opts[10],
     )
     n = th0.shape[0]
     for i in range(n):
@@ -387,6 +421,8 @@ def avoid_correction(
     rad = np.empty(m)
     pa = np.empty(n)
     pad = np.empty(n)
+    aN = np.empty(n)
+    aNd = np.empty(n)
     zero = np.zeros(n)
     active = 0
     K = P.shape[0]
@@ -465,7 +501,7 @@ def avoid_correction(
             for d in range(n):
                 a[d] += w[k] * A[k, d]
                 ad[d] += wd * A[k, d] + w[k] * Ad[k, d]
-        if rho < 1.0:  # u = W a, W = I − (1 − ρ) J⁺J: the push prefers the task's null space
+        if m > 0:  # J⁺J a: the task's part of a (u = W a, W = I − (1 − ρ) J⁺J; a_N = a − J⁺J a)
             for i in range(m):
                 sv = svd = 0.0
                 for d in range(n):
@@ -477,9 +513,15 @@ def avoid_correction(
             for d in range(n):
                 u[d] = a[d] - (1.0 - rho) * pa[d]
                 ud[d] = ad[d] - (1.0 - rho) * pad[d]
-            _push(a, ad, u, ud, h, hd, D, gamma, eps, mu2, kappa, eps_t, th0, be0, theta, beta)
+                aN[d] = a[d] - pa[d]
+                aNd[d] = ad[d] - pad[d]
+            _push(
+                a, ad, u, ud, h, hd, D, gamma, eps, mu2, kappa, eps_t, aN, aNd, sigma, th0, be0, theta, beta
+            )
         else:
-            _push(a, ad, a, ad, h, hd, D, gamma, eps, mu2, kappa, eps_t, th0, be0, theta, beta)
+            _push(
+                a, ad, a, ad, h, hd, D, gamma, eps, mu2, kappa, eps_t, zero, zero, 0.0, th0, be0, theta, beta
+            )
     L = vi.shape[0]
     for i in range(2 * L):
         h = HL[i]
@@ -492,7 +534,9 @@ def avoid_correction(
             a[e] = 0.0
             ad[e] = 0.0
         a[d] = sgn
-        _push(a, ad, a, ad, h, sgn * v[d], DL, gamma, eps, 0.0, 0.0, 0.0, th0, be0, theta, beta)
+        _push(
+            a, ad, a, ad, h, sgn * v[d], DL, gamma, eps, 0.0, 0.0, 0.0, zero, zero, 0.0, th0, be0, theta, beta
+        )
     return active
 
 
@@ -528,6 +572,7 @@ class AvoidField(JointField):
         task_weight: float,
         limit_margin: float,
         limit_influence: float,
+        null_yield: float = 0.0,
     ) -> None:
         """Use :func:`avoid`."""
         self.field, self.robot, self._arm = field, robot, robot
@@ -536,6 +581,7 @@ class AvoidField(JointField):
         self.margin, self.influence, self.rate, self.smoothing = margin, influence, rate, smoothing
         self.tangent = tangent
         self.task_weight = task_weight if robot.task_dim < robot.nv else 1.0
+        self.null_yield = null_yield if robot.task_dim < robot.nv else 0.0
         self._noJ = np.zeros((0, robot.nv))
         self.softness = 0.01  # τ [m] of the soft-min over the cover spheres
         self.joint_limits, self.limit_margin, self.limit_influence = (
@@ -602,7 +648,7 @@ class AvoidField(JointField):
                 )
         self._HL = np.empty(2 * len(lo))
         self.last_active = 0
-        # τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits: the push's scalars, one array (one argument)
+        # τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits, σ: the push's scalars, one array (one argument)
         self._opts = np.array(
             [
                 self.softness,
@@ -615,6 +661,7 @@ class AvoidField(JointField):
                 1e-3,
                 self.task_weight,
                 limit_influence,
+                self.null_yield,
             ]
         )
 
@@ -679,8 +726,7 @@ class AvoidField(JointField):
             return th0, be0
         data = self._data
         pin.computeJointJacobiansTimeVariation(self._model, data, q, v)
-        rho = self.task_weight
-        if rho < 1.0:
+        if self.task_weight < 1.0 or self.null_yield > 0.0:
             fid, ax = self._arm.ee_frame_id, self._arm._ax
             pin.updateFramePlacement(self._model, data, fid)
             Jt = pin.getFrameJacobian(self._model, data, fid, _LWA)[ax]
@@ -771,6 +817,13 @@ def _fraction(x: Any, name: str) -> float:
     return val
 
 
+def _unit(x: Any, name: str) -> float:
+    val = positive_scalar(x, name, allow_zero=True)
+    if val > 1.0:
+        raise InputError(f"{name} must be in [0, 1], got {x!r}", name)
+    return val
+
+
 def avoid(
     field: JointField | TaskField | PoseField,
     robot: Robot,
@@ -784,6 +837,7 @@ def avoid(
     smoothing: float = 0.01,
     tangent: float = 1.0,
     task_weight: float = 0.1,
+    null_yield: float = 0.0,
     link_radius: Any = 0.05,
     limit_margin: float = 0.05,
     limit_influence: float = 0.2,
@@ -791,7 +845,8 @@ def avoid(
     """Wrap a field so that every listed link keeps ``margin`` from every obstacle and joints stay in limits.
 
     The law (a closed-form barrier push per constraint, module docstring):
-    ϑ = ϑ₀ + Σ_i g(h_i) S(−γh_i − a_i·ϑ₀) a_i / (‖a_i‖² + μ²), μ = 1e-3 m/rad.
+    ϑ = ϑ₀ + Σ_i g(h_i) S(−γh_i − a_i·ϑ₀) a_i / (‖a_i‖² + μ²), μ = 1e-3 m/rad,
+    in the metric W, with a tangential part, after the posture's yield.
     Beyond ``influence`` (every link farther than margin + influence from
     every obstacle, every joint farther than limit_margin + limit_influence
     from its limits) ϑ = ϑ₀ exactly. β = Dϑ·v is exact (analytic).
@@ -817,6 +872,13 @@ def avoid(
             W = I − (1 − ρ) J⁺J, so it moves the links through the task's null
             space first and the task point ρ times as readily; 1: the Euclidean
             metric (always, on a square arm).
+        null_yield: σ in [0, 1] on a redundant arm: how much of ϑ₀'s motion in the
+            task's null space against a constraint in reach (a posture field pulling
+            the links back towards an obstacle) is taken out before the push, so the
+            posture yields while the push moves the links through the null space;
+            0 (the default): none, the posture and the push can balance at a spurious
+            equilibrium; 1 removes those, but the links then drift through the null space
+            while in reach (docs/obstacles.md: measured both ways).
         link_radius: [m] of the default capsules: a number, or a dict joint name -> radius.
         limit_margin: [rad] > 0 kept from each joint limit.
         limit_influence: [rad] > 0, the influence distance of the limits.
@@ -854,6 +916,7 @@ def avoid(
         _fraction(task_weight, "task_weight"),
         positive_scalar(limit_margin, "limit_margin", "rad"),
         positive_scalar(limit_influence, "limit_influence", "rad"),
+        _unit(null_yield, "null_yield"),
     )
 
 
