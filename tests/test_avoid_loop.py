@@ -96,6 +96,30 @@ def test_panda_circle_past_an_obstacle_by_the_wrist(panda, shape):
     assert _inside_limits(panda, res.q)
 
 
+@pytest.mark.parametrize("shape", ["sphere", "box", "capsule"])
+def test_panda_attractor_past_an_obstacle_beside_the_hand(panda, shape):
+    start = panda.task_position(Q_REST)
+    goal = start + [0.0, 0.45, 0.0]  # a straight hand path 0.45 m sideways
+    attractor = vfc.fields.TaskPointAttractor(goal, 2.0, max_speed=0.25)
+    posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
+    plain = vfc.fields.task_to_joint(attractor, panda, nullspace=posture)
+    c = 0.5 * (start + goal) + [0.09, 0.0, -0.08]  # in front of the hand's lower half, half way
+    obstacle = {
+        "sphere": Sphere(c, 0.035),
+        "box": Box(c, [0.03, 0.03, 0.03]),
+        "capsule": Capsule(c - [0.0, 0.0, 0.03], c + [0.0, 0.0, 0.03], 0.03),
+    }[shape]
+    for null_yield in (0.0, 1.0):  # the law as before, and with the posture yielding to the obstacle
+        field = avoid(plain, panda, obstacle, null_yield=null_yield)
+        res = _panda_run(panda, field, Q_REST, 4.0)
+        assert field.clearances(res.q).min() >= field.margin / 2
+        assert res.distance[-1] < 5e-3  # the attractor reached
+        assert _inside_limits(panda, res.q)
+    bare = field.clearances(_panda_run(panda, plain, Q_REST, 4.0).q)
+    assert bare.min() < field.margin / 2  # without avoidance the hand comes closer than margin/2
+    assert min(bare[0], bare[-1]) > field.margin + field.influence  # start and goal out of reach
+
+
 def test_panda_joint_target_past_a_limit_stays_inside(panda):
     hi = panda.model.upperPositionLimit[3]
     target = Q_REST.copy()
