@@ -18,7 +18,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-BUILD_BUDGET = 240.0  # [s] a hang, not a slow machine, should fail the test
+BUILD_BUDGET = 600.0  # [s] a hang, not a slow machine, should fail the test (the build runs the six
+# notebooks: 3.6 min on an idle machine of 2 cores, and machines differ by 1.7x)
 
 pytestmark = pytest.mark.docs
 pytest.importorskip("sphinx")
