@@ -98,14 +98,46 @@ def test_beta_against_finite_differences_near_a_joint_limit(panda):
         assert (field.last_active > 0) == (gap - 0.05 < 0.2)
 
 
-def test_beta_with_a_moving_obstacle_includes_the_time_derivative():
-    def motion(t):
-        return np.array([0.05 * np.sin(2 * t), 0.0, 0.02 * t]), np.array([0.1 * np.cos(2 * t), 0.0, 0.02])
+def _swaying(t):
+    """An accelerating motion: (d, ḋ, d̈)."""
+    return (
+        np.array([0.05 * np.sin(2 * t), 0.0, 0.02 * t]),
+        np.array([0.1 * np.cos(2 * t), 0.0, 0.02]),
+        np.array([-0.2 * np.sin(2 * t), 0.0, 0.0]),
+    )
 
-    field = avoid(JF, ARM, Sphere([0.45, 0.0, 0.2], 0.04, motion=motion))
+
+@pytest.mark.parametrize("motion", ["accelerating", "steady"])
+def test_beta_with_a_moving_obstacle_includes_the_time_derivative(motion):
+    """β = dϑ/dt along (v, t): the push's ∂h/∂t term and its rate (d̈ given, or zero for a steady motion)."""
+    move = (
+        _swaying
+        if motion == "accelerating"
+        else lambda t: (np.array([0.03 * t, 0.0, -0.02 * t]), [0.03, 0.0, -0.02])
+    )
+    field = avoid(JF, ARM, Sphere([0.45, 0.0, 0.2], 0.04, motion=move))
     rng = np.random.default_rng(2)
     for q in _near(field, ARM, rng, lambda h: 0.0 < h < field.influence, n=4, spread=2.5):
         assert _fd_close(field, q, rng.normal(size=2), t=0.3) < 1e-6
+
+
+def test_push_keeps_the_barrier_condition_for_a_moving_obstacle():
+    """ḣ = a·ϑ + ∂h/∂t ≥ −γh on the ideal loop (h ≤ D/2), with the obstacle's own motion counted."""
+    field = avoid(JF, ARM, Sphere([0.45, 0.0, 0.2], 0.04, motion=_swaying), joint_limits=False)
+    rng = np.random.default_rng(4)
+    checked = 0
+    for t in (0.3, 1.1, 2.0):  # the obstacle coming in, going out, at its turn
+        field.set_time(t)
+        for q in _near(field, ARM, rng, lambda h: 0.0 < h < field.influence / 2, n=4, spread=2.5):
+            field.set_time(t)
+            th = field.velocity(q)
+            dt = 1e-7
+            h0 = field.clearances(q[None], [t])[0]
+            h1 = field.clearances(ARM.integrate(q, dt * th)[None], [t + dt])[0]
+            hdot = (h1 - h0) / dt
+            assert hdot >= -field.rate * (h0 - field.margin) - 1e-3
+            checked += 1
+    assert checked == 12
 
 
 def test_unchanged_bit_for_bit_far_from_every_obstacle_and_limit():

@@ -105,7 +105,10 @@ def test_a_moving_obstacle_moves_in_the_closed_loop_and_is_kept_clear():
     opts = dict(duration=12.0, friction=True, torque_limits=True)
     res = vfc.simulate(ARM, _robust(field, torque_limits=ARM.torque_limits), Q0, **opts)
     clear = field.clearances(res.q, res.t)  # against the disc where it was at each sample
-    assert clear.min() >= field.margin / 2
+    assert clear.min() >= field.margin / 2  # the target
+    # the barrier counts the disc's own approach (∂h/∂t): the margin itself is kept, within the plant's
+    # error (measured 50.6 mm; counting only the arm's approach it was 43.4 mm, h settling at −s/γ)
+    assert clear.min() >= 0.95 * field.margin
     assert res.info["min_clearance"] == pytest.approx(clear.min())
     assert res.distance[res.t > 10.0].max() < 5e-3  # the disc at rest outside the circle: back on it
     # without avoidance the arm's path crosses where the disc comes

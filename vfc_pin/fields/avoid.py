@@ -260,6 +260,8 @@ def _push(
     ud: FloatArray,
     h: float,
     hd: float,
+    ht: float,
+    htd: float,
     D: float,
     gamma: float,
     eps: float,
@@ -283,7 +285,9 @@ def _push(
     u = W a is the push direction in the metric W (u̇ its rate); λ = g S / n²,
     n² = a·u + μ²; t = ϑ₁ − (a·ϑ₁/n²) u is ϑ₁'s part along the boundary,
     T = √(‖t‖² + ε_t²) and b = κ g S / n: the speed taken out along u is given
-    back along t (κ = 0: none).
+    back along t (κ = 0: none). ht = ∂h/∂t is the constraint's own rate (a
+    moving obstacle's; htd its rate along the motion), so the push makes
+    a·ϑ + ∂h/∂t ≥ −γh, not only a·ϑ ≥ −γh.
     """
     G, Gp = gate(h, D)
     if G == 0.0:
@@ -318,8 +322,8 @@ def _push(
         cd += ad[i] * th1[i] + a[i] * be1[i]  # d/dt (a·ϑ₁)
         au += a[i] * u[i]
         aud += ad[i] * u[i] + a[i] * ud[i]
-    x = -gamma * h - c
-    xd = -gamma * hd - cd
+    x = -gamma * h - ht - c  # the barrier condition a·ϑ + ∂h/∂t ≥ −γh, violated by x
+    xd = -gamma * hd - htd - cd
     r = np.sqrt(x * x + eps * eps)
     S = 0.5 * (x + r)
     Sd = 0.5 * (1.0 + x / r) * xd
@@ -367,7 +371,7 @@ def avoid_correction(
     HC: FloatArray,
     kinds: Any,
     params: FloatArray,
-    vel: FloatArray,
+    mot: FloatArray,
     Jt: FloatArray,
     dJt: FloatArray,
     vi: Any,
@@ -384,7 +388,9 @@ def avoid_correction(
     (nb, nv) 1 where a dof moves body b. A cover point p has
     J_p = J_v + J_ω × p (column-wise), ṗ = J_p v and J̇_p = J̇_v + J̇_ω × p + J_ω × ṗ;
     against obstacle j: h = φ_j(p) − r − margin, a = J_pᵀ∇φ,
-    ḣ = ∇φ·(ṗ − ḋ_j), ȧ = J̇_pᵀ∇φ + J_pᵀ∇²φ (ṗ − ḋ_j). A joint limit: a = ±e_i.
+    ḣ = ∇φ·(ṗ − ḋ_j), ȧ = J̇_pᵀ∇φ + J_pᵀ∇²φ (ṗ − ḋ_j), and the obstacle's own
+    rate ∂h/∂t = −∇φ·ḋ_j with d/dt ∂h/∂t = −(∇²φ(ṗ − ḋ_j))·ḋ_j − ∇φ·d̈_j (soft-min
+    weights' rates included); mot (m, 6) holds each obstacle's (ḋ, d̈). A joint limit: a = ±e_i.
     opts = (τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits, σ), the scalars in one array. Jt, dJt
     (m, nv): the task frame's Jacobian and its rate (m = 0 on a square arm: W = I, no null space).
     """
@@ -429,6 +435,8 @@ def avoid_correction(
     A = np.empty((K, n))
     Ad = np.empty((K, n))
     hds = np.empty(K)
+    gv = np.empty(K)  # ∇φ·ḋ of each sphere: ∂h/∂t = −Σ w ∇φ·ḋ
+    gvd = np.empty(K)  # its rate, (∇²φ (ṗ − ḋ))·ḋ + ∇φ·d̈
     w = np.empty(K)
     for j in range(kinds.shape[0]):
         h = HC[j]
@@ -476,11 +484,20 @@ def avoid_correction(
                 Jpd[2, d] = dJ[2, d] * mk + u0 * p[1] - u1 * p[0] + w0 * pd[1] - w1 * pd[0]
             shape_distance(kinds[j], params[j], p, grad, hess)
             for i in range(3):
-                rel[i] = pd[i] - vel[j, i]
+                rel[i] = pd[i] - mot[j, i]
             hds[k] = grad[0] * rel[0] + grad[1] * rel[1] + grad[2] * rel[2]
             hd += w[k] * hds[k]
             for i in range(3):
                 Hr[i] = hess[i, 0] * rel[0] + hess[i, 1] * rel[1] + hess[i, 2] * rel[2]
+            gv[k] = grad[0] * mot[j, 0] + grad[1] * mot[j, 1] + grad[2] * mot[j, 2]
+            gvd[k] = (
+                Hr[0] * mot[j, 0]
+                + Hr[1] * mot[j, 1]
+                + Hr[2] * mot[j, 2]
+                + grad[0] * mot[j, 3]
+                + grad[1] * mot[j, 4]
+                + grad[2] * mot[j, 5]
+            )
             for d in range(n):
                 A[k, d] = Jp[0, d] * grad[0] + Jp[1, d] * grad[1] + Jp[2, d] * grad[2]
                 Ad[k, d] = (
@@ -494,6 +511,7 @@ def avoid_correction(
         for d in range(n):
             a[d] = 0.0
             ad[d] = 0.0
+        ht = htd = 0.0
         for k in range(K):
             if w[k] == 0.0:
                 continue
@@ -501,6 +519,8 @@ def avoid_correction(
             for d in range(n):
                 a[d] += w[k] * A[k, d]
                 ad[d] += wd * A[k, d] + w[k] * Ad[k, d]
+            ht -= w[k] * gv[k]
+            htd -= wd * gv[k] + w[k] * gvd[k]
         if m > 0:  # J⁺J a: the task's part of a (u = W a, W = I − (1 − ρ) J⁺J; a_N = a − J⁺J a)
             for i in range(m):
                 sv = svd = 0.0
@@ -516,11 +536,51 @@ def avoid_correction(
                 aN[d] = a[d] - pa[d]
                 aNd[d] = ad[d] - pad[d]
             _push(
-                a, ad, u, ud, h, hd, D, gamma, eps, mu2, kappa, eps_t, aN, aNd, sigma, th0, be0, theta, beta
+                a,
+                ad,
+                u,
+                ud,
+                h,
+                hd,
+                ht,
+                htd,
+                D,
+                gamma,
+                eps,
+                mu2,
+                kappa,
+                eps_t,
+                aN,
+                aNd,
+                sigma,
+                th0,
+                be0,
+                theta,
+                beta,
             )
         else:
             _push(
-                a, ad, a, ad, h, hd, D, gamma, eps, mu2, kappa, eps_t, zero, zero, 0.0, th0, be0, theta, beta
+                a,
+                ad,
+                a,
+                ad,
+                h,
+                hd,
+                ht,
+                htd,
+                D,
+                gamma,
+                eps,
+                mu2,
+                kappa,
+                eps_t,
+                zero,
+                zero,
+                0.0,
+                th0,
+                be0,
+                theta,
+                beta,
             )
     L = vi.shape[0]
     for i in range(2 * L):
@@ -535,7 +595,27 @@ def avoid_correction(
             ad[e] = 0.0
         a[d] = sgn
         _push(
-            a, ad, a, ad, h, sgn * v[d], DL, gamma, eps, 0.0, 0.0, 0.0, zero, zero, 0.0, th0, be0, theta, beta
+            a,
+            ad,
+            a,
+            ad,
+            h,
+            sgn * v[d],
+            0.0,
+            0.0,
+            DL,
+            gamma,
+            eps,
+            0.0,
+            0.0,
+            0.0,
+            zero,
+            zero,
+            0.0,
+            th0,
+            be0,
+            theta,
+            beta,
         )
     return active
 
@@ -616,7 +696,7 @@ class AvoidField(JointField):
         self._params = np.ascontiguousarray(
             np.array([o.parameters(0.0) for o in obstacles]).reshape(-1, NPARAM)
         )
-        self._vel = np.zeros((len(obstacles), 3))
+        self._vel = np.zeros((len(obstacles), 6))  # each obstacle's (ḋ, d̈)
         self._bounds = np.array(
             [lower_bound(o.kind, p) for o, p in zip(obstacles, self._params, strict=True)]
         )
@@ -682,10 +762,10 @@ class AvoidField(JointField):
     def _place(self) -> None:
         for i in self._moving:
             o = self.obstacles[i]
-            d, dd = o.displacement(self.time)
+            d, dd, ddd = o.motion_state(self.time)
             self._params[i] = o._moved(d)
             self._bounds[i] = lower_bound(o.kind, self._params[i])
-            self._vel[i] = dd
+            self._vel[i, :3], self._vel[i, 3:] = dd, ddd
 
     def task_field(self) -> TaskField | None:
         """The wrapped field's task field (the contour or point it follows), if any."""

@@ -7,8 +7,9 @@ the gradient ∇φ(x) (3,) and the Hessian ∇²φ(x) (3, 3) [1/m], which
 avoidance field alike.
 
 A shape may move: ``motion(t) -> (d(t), ḋ(t))`` gives a displacement d [m] of
-the whole shape from where it was given, and its velocity [m/s]; then
-φ(x, t) = φ₀(x − d(t)) and ∂φ/∂t = −∇φ·ḋ.
+the whole shape from where it was given, and its velocity [m/s] (and, as a
+third entry, its acceleration d̈ [m/s²], for an exact β while it accelerates);
+then φ(x, t) = φ₀(x − d(t)) and ∂φ/∂t = −∇φ·ḋ.
 
 Smoothness, where the avoidance field works (outside the shape):
 
@@ -167,8 +168,10 @@ class Obstacle(ABC):
 
     Attributes:
         kind: the shape code of :func:`shape_distance`.
-        motion: None (fixed), or ``motion(t) -> (d, ḋ)``: a displacement [m]
-            of the whole shape and its velocity [m/s], each (3,).
+        motion: None (fixed), or ``motion(t) -> (d, ḋ)`` or ``(d, ḋ, d̈)``: a
+            displacement [m] of the whole shape, its velocity [m/s] and optionally
+            its acceleration [m/s²], each (3,). The barrier condition counts the
+            obstacle's own speed; β is exact when d̈ is given (or is zero).
     """
 
     kind: int
@@ -178,7 +181,8 @@ class Obstacle(ABC):
     def _set_motion(self, motion: Any) -> None:
         if motion is not None and not callable(motion):
             raise InputError(
-                f"motion must be None or a callable t -> (d (3,) [m], ḋ (3,) [m/s]), got {describe(motion)}",
+                f"motion must be None or a callable t -> (d (3,) [m], ḋ (3,) [m/s][, d̈ (3,) [m/s²]]), "
+                f"got {describe(motion)}",
                 "motion",
             )
         self.motion = motion
@@ -190,17 +194,28 @@ class Obstacle(ABC):
 
     def displacement(self, t: float = 0.0) -> tuple[FloatArray, FloatArray]:
         """(d(t) [m], ḋ(t) [m/s]) of ``motion``, checked; zeros for a fixed shape."""
+        d, dd, _ = self.motion_state(t)
+        return d, dd
+
+    def motion_state(self, t: float = 0.0) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(d(t) [m], ḋ(t) [m/s], d̈(t) [m/s²]) of ``motion``, checked; d̈ = 0 if it returns only (d, ḋ)."""
         if self.motion is None:
-            return np.zeros(3), np.zeros(3)
+            return np.zeros(3), np.zeros(3), np.zeros(3)
         t = real(t, "t", "s")
         out = self.motion(t)
         try:
-            d, dd = out
-        except (TypeError, ValueError):
+            parts = tuple(out)
+        except TypeError:
+            parts = ()
+        if len(parts) not in (2, 3):
             raise InputError(
-                f"motion(t) must return a pair (d (3,) [m], ḋ (3,) [m/s]), got {describe(out)}", "motion"
-            ) from None
-        return _point(d, "motion(t)[0]"), _point(dd, "motion(t)[1]")
+                "motion(t) must return (d (3,) [m], ḋ (3,) [m/s]) or (d, ḋ, d̈ (3,) [m/s²]), "
+                f"got {describe(out)}",
+                "motion",
+            )
+        d, dd = _point(parts[0], "motion(t)[0]"), _point(parts[1], "motion(t)[1]")
+        ddd = _point(parts[2], "motion(t)[2]") if len(parts) == 3 else np.zeros(3)
+        return d, dd, ddd
 
     #: the slices of the parameter vector that hold points, moved with the shape
     _points: tuple[slice, ...] = (slice(0, 3),)
