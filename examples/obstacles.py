@@ -5,9 +5,9 @@
 """Obstacles in the field: a Panda tracing a circle past a ball and a box, and the paper's arm past a disc.
 
 Shows: ``vfc_pin.fields.avoid`` wrapping a task field mapped to joints, so that every link (capsules along
-the kinematic chain) keeps a margin from analytic obstacles (``Sphere``, ``Box``) and the joints stay inside
-their limits, with the exact β the robust VFC needs; the run's smallest clearance (``res.info``) against the
-same run without avoidance; the stick-slip plant with torque limits.
+the kinematic chain) keeps a margin from analytic obstacles (``Sphere``, ``Box``, one of them moving) and the
+joints stay inside their limits, with the exact β the robust VFC needs; the run's smallest clearance
+(``res.info``) against the same run without avoidance; the stick-slip plant with torque limits.
 
 Dependencies: vfc_pin only (example-robot-data, which ships Panda, is a core dependency).
 
@@ -61,6 +61,18 @@ def paper_run(f):
 
 
 report("paper arm, disc", field, paper_run(field), paper_run(plain), after=8.0, past_only=True)
+
+# A disc that moves: it comes in across the circle at 3 cm/s for 8 s, then stays (motion(t) -> (d, ḋ)).
+# The controller places the field at each sample's time, so the arm keeps clear of where the disc is now.
+u = np.array([1.0, 0.0, 0.0])
+moving = Sphere((0.738, 0.0, 0.318), 0.03, motion=lambda t: (-0.03 * min(t, 8.0) * u, -0.03 * u * (t < 8.0)))
+field = avoid(plain, arm, moving, margin=0.05)
+res, bare = paper_run(field), paper_run(plain)
+print(
+    f"paper arm, moving disc: min clearance {1e3 * res.info['min_clearance']:.1f} mm "
+    f"(margin {1e3 * field.margin:.0f} mm; without avoidance "
+    f"{1e3 * field.clearances(bare.q, bare.t).min():.1f} mm) at t = {res.info['min_clearance_time']:.2f} s"
+)
 
 # Panda: a circle in the plane x = 0.4 m, a ball and a box beside the path of its wrist.
 panda = vfc.Robot.from_example_robot_data(

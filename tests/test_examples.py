@@ -104,7 +104,7 @@ def _check_hardware_franka_adapter(out, tmp_path):
 
 
 def _check_obstacles(out, tmp_path):
-    for name in ("paper arm, disc", "Panda, ball and box"):
+    for name in ("paper arm, disc", "paper arm, moving disc", "Panda, ball and box"):
         line = next(line for line in out if line.startswith(name))
         clear, margin, bare = _numbers(line.split(":", 1)[1])[:3]
         assert clear >= margin / 2 and math.isfinite(bare), line  # clearance >= margin/2 with avoidance
