@@ -55,7 +55,7 @@ import pinocchio as pin
 from .._checks import FloatArray, flag, gain_matrix, positive_scalar, same_dims
 from .._linalg import spd_inverse
 from ..exceptions import InputError, SingularityError
-from ..fields.base import JointField, regular_inverse
+from ..fields.base import JointField, square_level_into
 from ..robot import COULOMB_WIDTH
 from . import inverse_dynamics as ex
 from . import robust as rb
@@ -124,8 +124,10 @@ class _TimedTracker(Controller):
         """(ϑ_t [rad/s], β_t [rad/s²]) at (q, v) and time t [s]: the timed joint velocity and its rate.
 
         ϑ_t = J⁻¹[ẏ_d + K_ϑ(y_d − y)], β_t = J⁻¹[ÿ_d + K_ϑ(ẏ_d − J v) − J̇ ϑ_t]
-        (module docstring), the trackers' one body of it; q, v unchecked
-        float arrays. Also stores y_d(t) and the task error e_y = y_d − y(q) [m].
+        (module docstring): the exact level Jϑ_t = b of the VFC mapping
+        (:func:`~vfc_pin.fields.base.square_level_into`, its singularity test
+        included), with b = ẏ_d + K_ϑ e_y; q, v unchecked float arrays.
+        Also stores y_d(t) and the task error e_y = y_d − y(q) [m].
         With ``retime``, t is the clock s and ẏ_d, ÿ_d are replaced by the
         re-timed reference's ẏ_r, ÿ_r (exact derivatives along the motion,
         :func:`~vfc_pin.control.trajectory.retimed_reference`); ṡ is stored
@@ -133,17 +135,20 @@ class _TimedTracker(Controller):
         """
         y_d, yd_d, ydd_d = self.trajectory.state(t)
         y, J, Jd = self.robot.kinematics(q, v)
-        Jinv = regular_inverse(J, SIGMA_MIN)  # the VFC mapping's test of a regular J
-        if Jinv is None:
+        e_y = y_d - y
+        y_rate = J @ v
+        if self.retime is not None:  # y_d(s(t)): its rates on the re-timed clock
+            yd_d, ydd_d, self.clock_rate = retimed_reference(yd_d, ydd_d, e_y, y_rate, self.retime)
+        Kt = self.K_theta
+        # J ϑ_t = b = ẏ_d + K_ϑ e_y, ḃ = ÿ_d + K_ϑ (ẏ_d − J v): the VFC mapping's square level, its one body
+        n = self.nv
+        theta, beta = np.empty(n), np.empty(n)
+        if not square_level_into(
+            J, Jd, yd_d + Kt @ e_y, ydd_d + Kt @ (yd_d - y_rate), SIGMA_MIN, theta, beta
+        ):
             raise SingularityError(
                 f"the task Jacobian is singular at q = {np.asarray(q).tolist()} (1/‖J⁻¹‖_F < {SIGMA_MIN:g})"
             )
-        e_y = y_d - y
-        if self.retime is not None:  # y_d(s(t)): its rates on the re-timed clock
-            yd_d, ydd_d, self.clock_rate = retimed_reference(yd_d, ydd_d, e_y, J @ v, self.retime)
-        Kt = self.K_theta
-        theta = Jinv @ (yd_d + Kt @ e_y)
-        beta = Jinv @ (ydd_d + Kt @ (yd_d - J @ v) - Jd @ theta)
         self.y_d, self.e_y = y_d, e_y
         return theta, beta
 
