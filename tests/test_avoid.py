@@ -230,3 +230,96 @@ def test_a_task_field_is_mapped_first_and_keeps_its_curve():
     seg = field.closest_points(np.radians([45.0, 90.0]))
     (link_pt, obs_pt, clearance) = seg[0]
     assert clearance == pytest.approx(np.linalg.norm(link_pt - obs_pt), abs=1e-9)
+
+
+def _continuous_paper_arm():
+    xml = vfc.robot.bundled_urdf_path().read_text().replace('type="revolute"', 'type="continuous"')
+    return vfc.Robot.from_urdf(xml, ee_frame="tip", task_axes="xz")
+
+
+def _cover_centres(field, q):
+    """World positions (K, 3) of the field's cover-sphere centres at q (Pinocchio, independent of the law)."""
+    import pinocchio as pin
+
+    model = field.robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    joints, local, _ = field.cover()
+    return np.array([data.oMi[int(j)].act(c) for j, c in zip(joints, local, strict=True)])
+
+
+@pytest.mark.parametrize("arm_name", ["panda", "continuous paper arm"])
+def test_the_reach_bound_holds_between_configurations(panda, arm_name):
+    """reach_moved bounds how far every cover centre moves between two configurations (q, q + Δ)."""
+    from vfc_pin.fields.avoid import reach_moved
+
+    robot = panda if arm_name == "panda" else _continuous_paper_arm()
+    jf = vfc.fields.JointPointAttractor(robot.neutral(), 1.0, robot=robot)
+    field = avoid(jf, robot, Sphere([0.0, 0.0, 5.0], 0.05), joint_limits=False)
+    assert field._reach is not None
+    rng = np.random.default_rng(11)
+    none = np.zeros((1, 3))
+    ratios = []
+    for step in (1e-3, 0.05, 0.5):
+        for _ in range(40):
+            qa = robot.random_configuration(rng)
+            qb = robot.integrate(qa, step * rng.normal(size=robot.nv))
+            moved = np.linalg.norm(_cover_centres(field, qb) - _cover_centres(field, qa), axis=1).max()
+            bound = reach_moved(qb, qa, field._reach, none, none)
+            assert moved <= bound * (1 + 1e-12) + 1e-15, (step, moved, bound)
+            ratios.append(moved / bound)
+    assert max(ratios) > 0.2  # not vacuous: the bound is within a factor of 5 somewhere
+
+
+def test_the_reach_bound_is_refused_for_a_prismatic_joint():
+    xml = vfc.robot.bundled_urdf_path().read_text().replace('type="revolute"', 'type="prismatic"', 1)
+    robot = vfc.Robot.from_urdf(xml, ee_frame="tip", task_axes="xz")
+    jf = vfc.fields.JointPointAttractor(robot.neutral(), 1.0, robot=robot)
+    assert avoid(jf, robot, Sphere([0.0, 0.0, 5.0], 0.05), joint_limits=False)._reach is None
+
+
+def _no_skip(field):
+    """A twin of ``field`` that runs the full clearance check at every call."""
+    twin = avoid(field.field, field.robot, list(field.obstacles), margin=field.margin)
+    twin._reach = None
+    return twin
+
+
+@pytest.mark.parametrize("moving", [False, True])
+def test_skipping_the_check_gives_the_full_checks_result_bit_for_bit(panda, moving):
+    """A path into and out of an obstacle's reach (arm or obstacle moving): same bits, fewer checks."""
+    posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
+    circle = vfc.fields.circle_3d(center=(0.4, 0.0, 0.45), radius=0.15, normal=(1.0, 0.0, 0.0))
+    plain = vfc.fields.task_to_joint(circle, panda, nullspace=posture)
+    hand = panda.task_position(Q_REST)
+    if moving:  # a ball passing the resting arm's hand at 0.5 m/s, from 0.5 m away to 0.5 m beyond
+        ball = Sphere(hand + [0.0, -0.5, 0.12], 0.04, motion=lambda t: ([0.0, 0.5 * t, 0.0], [0.0, 0.5, 0.0]))
+    else:
+        ball = Sphere(hand + [0.25, 0.0, -0.2], 0.04)
+    field = avoid(plain, panda, ball, joint_limits=False)
+    twin = _no_skip(field)
+    calls = [0]
+    inner = field._clearances
+
+    def counted(*a, **k):
+        calls[0] += 1
+        return inner(*a, **k)
+
+    field._clearances = counted
+    active = 0
+    n = 2000
+    for i in range(n):
+        t = i * 1e-3
+        if moving:
+            q = Q_REST
+            field.set_time(t)
+            twin.set_time(t)
+        else:  # the arm leans its shoulder towards the ball and back
+            q = Q_REST + np.array([0.0, 0.35 * np.sin(np.pi * i / n), 0.0, 0.0, 0.0, 0.0, 0.0])
+        v = np.full(7, 0.1)
+        th, be = field.velocity_and_rate(q, v)
+        th2, be2 = twin.velocity_and_rate(q, v)
+        assert th.tobytes() == th2.tobytes() and be.tobytes() == be2.tobytes(), i
+        active += field.last_active > 0
+    assert 0 < active < n, active  # the path enters the obstacle's reach and leaves it
+    assert calls[0] < n - 200, calls  # and the bound spared the check on part of it

@@ -55,6 +55,19 @@ def law(fn: F) -> F:
     return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
 
 
+def inline_law(fn: F) -> F:
+    """:func:`law`, inlined into the compiled bodies that call it (numba's ``inline="always"``).
+
+    For small bodies called per point in a loop: a call between compiled
+    functions passes each array with its reference counts (~20-50 ns), more
+    than a point distance costs. From Python it is called like any law.
+    """
+    if _njit is None:  # pragma: no cover - without numba
+        fn.py_func = fn  # type: ignore[attr-defined]
+        return fn
+    return _njit(cache=True, nogil=True, inline="always")(fn)  # type: ignore[no-any-return]
+
+
 # ------------------------------------------------------------------------- small dense algebra
 @law
 def matvec(A: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:

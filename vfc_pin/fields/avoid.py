@@ -35,7 +35,7 @@ import pinocchio as pin
 
 from .._checks import FloatArray, describe, flag, positive_scalar, real, rows, vector
 from .._checks import robot as check_robot
-from .._compiled import law
+from .._compiled import inline_law, law
 from ..exceptions import InputError, JointNotFoundError
 from .base import JointField, TaskField, damped_level_into, finite_point, joint_velocity
 from .obstacles import NPARAM, Obstacle, check_obstacles, lower_bound, shape_distance
@@ -158,7 +158,7 @@ def sphere_cover(a: FloatArray, b: FloatArray, radius: float) -> tuple[FloatArra
     return a + s * (b - a), math.sqrt(radius**2 + (0.5 * L / n) ** 2)
 
 
-@law
+@inline_law
 def gate(h: float, D: float) -> tuple[float, float]:
     """(g(h), g'(h)): 1 for h ≤ D/2, 0 for h ≥ D, the quintic smoothstep (C²) between."""
     s = 2.0 * (D - h) / D
@@ -250,6 +250,59 @@ def limit_clearances(
         HL[i], HL[L + i] = a, b
         m = min(m, a, b)
     return m
+
+
+@law
+def reach_moved(q: FloatArray, qa: FloatArray, W: FloatArray, disp: FloatArray, disp_a: FloatArray) -> float:
+    """An upper bound [m] of how far any cover point or obstacle has moved since the anchor (qa, disp_a).
+
+    max_b Σ_i W[b, i] |q_i − qa_i| + max_j ‖disp_j − disp_a,j‖: W (nb, nq) from
+    :func:`reach_weights`, disp (m, 3) the obstacles' displacements. Every φ is
+    1-Lipschitz and the soft-min shifts by at most its arguments' largest shift, so
+    each clearance h_j(q) ≥ h_j(qa) − this bound.
+    """
+    m = 0.0
+    for b in range(W.shape[0]):
+        s = 0.0
+        for i in range(W.shape[1]):
+            s += W[b, i] * abs(q[i] - qa[i])
+        m = max(m, s)
+    o = 0.0
+    for j in range(disp.shape[0]):
+        d0, d1, d2 = disp[j, 0] - disp_a[j, 0], disp[j, 1] - disp_a[j, 1], disp[j, 2] - disp_a[j, 2]
+        o = max(o, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
+    return m + o
+
+
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+_CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned")
+
+
+def reach_weights(model: Any, bodies: Sequence[int], reach: Sequence[float]) -> FloatArray | None:
+    """W (nb, nq) with ‖p(q) − p(qa)‖ ≤ Σ_i W[b, i] |q_i − qa_i| for every cover centre p of body b.
+
+    A revolute joint i turns p about an axis through its origin o_i, at most
+    ‖p − o_i‖ |Δq_i| away, and ‖p − o_i‖ is at most the joint placements' offsets
+    from i down to b plus the centre's distance ``reach[b]`` from b's origin (a bound
+    that holds in every configuration). A continuous joint (cos, sin): its angle
+    moves at most (π/2) ‖Δ(cos, sin)‖ ≤ (π/2)(|Δc| + |Δs|). None when a joint
+    moving a covered body is neither (prismatic, spherical, free, mimic): no bound.
+    """
+    W = np.zeros((len(bodies), model.nq))
+    for b, jb in enumerate(bodies):
+        j, below = jb, 0.0  # below: offsets from j's origin down to jb's
+        while j > 0:
+            kind = model.joints[j].shortname()
+            r = below + reach[b]
+            if kind in _REVOLUTE:
+                W[b, model.idx_qs[j]] = r
+            elif kind in _CONTINUOUS:
+                W[b, model.idx_qs[j] : model.idx_qs[j] + 2] = 0.5 * math.pi * r
+            else:
+                return None
+            below += float(np.linalg.norm(model.jointPlacements[j].translation))
+            j = model.parents[j]
+    return W
 
 
 @law
@@ -728,6 +781,16 @@ class AvoidField(JointField):
                 )
         self._HL = np.empty(2 * len(lo))
         self.last_active = 0
+        # the reach bound: where the last full check left every clearance beyond the influence distance
+        # by `_slack`, a configuration that has moved less than that needs no kinematics (ϑ = ϑ₀ there)
+        reach = [
+            max(float(np.linalg.norm(self._local[k])) for k in np.flatnonzero(self._owner == b))
+            for b in range(len(bodies))
+        ]
+        self._reach = reach_weights(model, bodies, reach)
+        self._disp = np.zeros((len(obstacles), 3))  # each obstacle's displacement d(time) [m]
+        self._anchor_q, self._anchor_disp = np.zeros(robot.nq), np.zeros((len(obstacles), 3))
+        self._slack = -1.0  # [m]; ≤ 0: no anchor
         # τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits, σ: the push's scalars, one array (one argument)
         self._opts = np.array(
             [
@@ -764,6 +827,7 @@ class AvoidField(JointField):
             o = self.obstacles[i]
             d, dd, ddd = o.motion_state(self.time)
             self._params[i] = o._moved(d)
+            self._disp[i] = d
             self._bounds[i] = lower_bound(o.kind, self._params[i])
             self._vel[i, :3], self._vel[i, 3:] = dd, ddd
 
@@ -800,7 +864,11 @@ class AvoidField(JointField):
 
         Returns the wrapped field's own arrays (bit for bit) when every link is
         farther than margin + influence from every obstacle and every joint
-        farther than limit_margin + limit_influence from its limits.
+        farther than limit_margin + limit_influence from its limits. Between
+        samples the check is skipped while :func:`reach_moved` proves that no
+        link or obstacle has moved enough, since the last full check, to come
+        within reach (arms of revolute and continuous joints): the same result,
+        no kinematics.
         """
         if not math.isfinite(q.dot(q) + v.dot(v)):  # one cheap test; the named error otherwise
             finite_point(self, q, "q")
@@ -808,7 +876,19 @@ class AvoidField(JointField):
         th0, be0 = joint_velocity(self.field, q, v)
         if self._moving:
             self._place()
+        if (
+            self._slack > 0.0
+            and self._reach is not None
+            and reach_moved(q, self._anchor_q, self._reach, self._disp, self._anchor_disp) < self._slack
+            and limit_clearances(q, self._qi, self._lo, self._hi, self.limit_margin, self._HL)
+            >= self.limit_influence
+        ):  # every h_j > D still (reach_moved): the result the full check would give, without it
+            self.last_active = 0
+            return th0, be0
         h, hl = self._clearances(q, fast=True)
+        self._slack = h - self.influence
+        if self._slack > 0.0 and self._reach is not None:
+            self._anchor_q[:], self._anchor_disp[:] = q, self._disp
         if h >= self.influence and hl >= self.limit_influence:
             self.last_active = 0
             return th0, be0

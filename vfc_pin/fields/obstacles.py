@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import FloatArray, describe, matrix, positive_scalar, real, vector
-from .._compiled import law
+from .._compiled import inline_law
 from ..exceptions import InputError
 
 #: shape codes of :func:`shape_distance`
@@ -48,7 +48,7 @@ NPARAM = 16
 Motion = Callable[[float], Any]
 
 
-@law
+@inline_law
 def _about_point(x: FloatArray, c0: float, c1: float, c2: float, grad: FloatArray, hess: FloatArray) -> float:
     """ρ = ‖x − c‖, ∇ρ = n, ∇²ρ = (I − nnᵀ)/ρ (n = e_z, ∇²ρ = 0 at ρ = 0); no allocation (per sample)."""
     d0, d1, d2 = x[0] - c0, x[1] - c1, x[2] - c2
@@ -66,7 +66,7 @@ def _about_point(x: FloatArray, c0: float, c1: float, c2: float, grad: FloatArra
     return rho
 
 
-@law
+@inline_law
 def _box_axis(u: float, b: float) -> tuple[float, float]:
     """(sign of u, outward excess (|u| − b)₊) along one box axis."""
     sg = 1.0 if u >= 0.0 else -1.0
@@ -74,7 +74,7 @@ def _box_axis(u: float, b: float) -> tuple[float, float]:
     return sg, ex
 
 
-@law
+@inline_law
 def shape_distance(kind: int, P: FloatArray, x: FloatArray, grad: FloatArray, hess: FloatArray) -> float:
     """φ(x) [m] of shape ``kind`` with parameters P (:data:`NPARAM`,); writes ∇φ (3,) and ∇²φ (3, 3).
 
