@@ -7,7 +7,8 @@ it, and the compiled loop of ``simulate(engine="fastn")`` calls the same
 function (or a function that calls it): there is no second copy to keep in
 step. numba compiles it on first use and caches the machine code on disk
 (``__pycache__``, or ``NUMBA_CACHE_DIR``), so a fresh process loads it in
-milliseconds.
+milliseconds; each cache is stamped with the whole package
+(:func:`package_stamp`), so an edit of any law recompiles its callers too.
 
 Without a working numba the decorator returns the function itself: the same
 body runs as Python, slower but with the same maths (:data:`COMPILED` says
@@ -21,7 +22,11 @@ than a small body), and a body returns only numbers (a status code).
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
@@ -43,6 +48,62 @@ except Exception as exc:  # pragma: no cover - exercised in a subprocess by the 
     WHY_NOT = f"numba cannot be imported ({type(exc).__name__}: {exc}); pip install numba"
 
 
+_PACKAGE = Path(__file__).resolve().parent
+_LAW_FILES: set[str] = set()  # the source files of every law: their caches carry the package's stamp
+
+
+@functools.lru_cache(maxsize=1)
+def package_stamp() -> str:
+    """SHA-256 of every ``.py`` file of the installed package (paths and contents), once per process.
+
+    numba validates a cached function by its own source file only, yet the
+    machine code it caches includes every compiled function it calls (from other
+    files too). So an edited callee (``shape_distance`` in ``obstacles.py``) would
+    leave its callers' caches (``avoid.py``) running the old body. Every law's
+    cache index carries this stamp beside numba's: any change to the package, an
+    upgrade or an edit, recompiles them.
+    """
+    h = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        h.update(str(path.relative_to(_PACKAGE)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _install_locators() -> bool:
+    """Put the stamped cache locators first in numba's list (its private API); False if it has changed."""
+    try:
+        from numba.core import caching
+
+        impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")  # noqa: B009
+        names = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
+        bases = [getattr(caching, n, None) or getattr(caching, "_" + n) for n in names]
+        classes = impl._locator_classes
+    except Exception:  # pragma: no cover - a numba without these names: its own validation only
+        return False
+    made = []
+    for base in bases:
+
+        class Stamped(base):  # type: ignore[misc, valid-type]
+            def get_source_stamp(self) -> Any:
+                return (super().get_source_stamp(), package_stamp())
+
+            @classmethod
+            def from_function(cls, py_func: Any, py_file: str) -> Any:
+                if os.path.abspath(py_file) not in _LAW_FILES:
+                    return None  # not a law: numba's own locators
+                return super().from_function(py_func, py_file)
+
+        Stamped.__name__ = f"Stamped{base.__name__}"
+        made.append(Stamped)
+    classes[0:0] = made
+    return True
+
+
+#: whether every law's cache is validated against the whole package (:func:`package_stamp`)
+STAMPED = _njit is not None and _install_locators()
+
+
 def law(fn: F) -> F:
     """Compile ``fn`` (nopython, cached on disk); without numba, ``fn`` itself.
 
@@ -52,6 +113,7 @@ def law(fn: F) -> F:
     if _njit is None:  # pragma: no cover - without numba
         fn.py_func = fn  # type: ignore[attr-defined]
         return fn
+    _LAW_FILES.add(os.path.abspath(fn.__code__.co_filename))
     return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
 
 
@@ -65,6 +127,7 @@ def inline_law(fn: F) -> F:
     if _njit is None:  # pragma: no cover - without numba
         fn.py_func = fn  # type: ignore[attr-defined]
         return fn
+    _LAW_FILES.add(os.path.abspath(fn.__code__.co_filename))
     return _njit(cache=True, nogil=True, inline="always")(fn)  # type: ignore[no-any-return]
 
 
