@@ -356,9 +356,11 @@ def _push(
             nN2 += a[i] * aN[i]
             nN2d += ad[i] * aN[i] + a[i] * aNd[i]
         nN2 += mu2
-        ry = np.sqrt(y * y + eps * eps)
-        Y = 0.5 * (y - ry)  # a smooth min(y, 0), Y ≤ min(y, 0)
-        Yd = 0.5 * (1.0 - y / ry) * yd
+        # a smooth min(y, 0) over ε of speed along a_N/|a_N| (ε² n_N² in y's units): the yield's offset
+        # at y = 0, ε |a_N|/2 along a_N/|a_N|, stays ε/2 however small a_N is
+        ry = np.sqrt(y * y + eps * eps * nN2)
+        Y = 0.5 * (y - ry)
+        Yd = 0.5 * (yd - (y * yd + 0.5 * eps * eps * nN2d) / ry)
         e = -sigma * G * Y / nN2
         ed = -sigma * (Gd * Y + G * Yd) / nN2 - e * nN2d / nN2
         for i in range(n):
