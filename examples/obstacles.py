@@ -2,16 +2,19 @@
 # /// script
 # dependencies = ["vfc_pin"]
 # ///
-"""Obstacles in the field: a Panda tracing a circle past a ball and a box, and the paper's arm past a disc.
+"""Obstacles in the field: Panda past a ball and a box, round a box to its goal; the paper arm past a disc.
 
 Shows: ``vfc_pin.fields.avoid`` wrapping a task field mapped to joints, so that every link (capsules along
 the kinematic chain) keeps a margin from analytic obstacles (``Sphere``, ``Box``, one of them moving) and the
 joints stay inside their limits, with the exact β the robust VFC needs; the run's smallest clearance
-(``res.info``) against the same run without avoidance; the stick-slip plant with torque limits.
+(``res.info``) against the same run without avoidance; a point attractor whose straight path goes through
+a box, taken round it by the defaults for a field that goes to a point (the posture's yield and the
+circulation over the obstacle) where the law without them stops in front of the face; the stick-slip plant
+with torque limits.
 
 Dependencies: vfc_pin only (example-robot-data, which ships Panda, is a core dependency).
 
-    python examples/obstacles.py                 # 8 s on Panda, 20 s on the paper's arm
+    python examples/obstacles.py                 # 8 s on Panda (6 s round the box), 20 s on the paper's arm
     python examples/obstacles.py --duration 2
 """
 
@@ -108,3 +111,21 @@ res = panda_run(field)
 report("Panda, ball and box", field, res, panda_run(plain), after=3.0, past_only=False)  # null space at work
 lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
 print(f"joints inside their limits: {bool(np.all((res.q >= lo) & (res.q <= hi)))}")
+
+# Panda: a point attractor 0.45 m sideways whose straight path goes through the middle of a cube.
+start = panda.task_position(q_rest)
+goal = start + [0.0, 0.45, 0.0]
+to_goal = vfc.fields.task_to_joint(
+    vfc.fields.TaskPointAttractor(goal, 2.0, max_speed=0.25), panda, nullspace=posture
+)
+cube = Box(0.5 * (start + goal), (0.03, 0.03, 0.03))
+T = 6.0 if args.duration is None else args.duration
+field = avoid(to_goal, panda, cube)  # for a point attractor: null_yield=1, circulation=0.25
+stopped = avoid(to_goal, panda, cube, null_yield=0.0, circulation=0.0)
+res, held = panda_run(field), panda_run(stopped)
+print(
+    f"Panda, attractor round a cube: min clearance {1e3 * res.info['min_clearance']:.1f} mm "
+    f"(margin {1e3 * field.margin:.0f} mm; without yield and circulation "
+    f"{1e3 * held.info['min_clearance']:.1f} mm); at {T:g} s {1e3 * res.distance[-1]:.1f} mm from the goal "
+    f"(without yield and circulation {1e3 * held.distance[-1]:.1f} mm)"
+)

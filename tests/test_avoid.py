@@ -63,9 +63,9 @@ def test_beta_against_finite_differences_near_each_shape_paper_arm(name):
         assert _fd_close(field, q, v) < 1e-6
 
 
-@pytest.mark.parametrize("null_yield", [1.0, 0.0])
+@pytest.mark.parametrize("null_yield, circulation", [(1.0, 0.0), (0.0, 0.0), (1.0, 0.5), (0.0, 0.5)])
 @pytest.mark.parametrize("name", ["sphere", "capsule", "box"])
-def test_beta_against_finite_differences_near_each_shape_panda(panda, name, null_yield):
+def test_beta_against_finite_differences_near_each_shape_panda(panda, name, null_yield, circulation):
     shape = {
         "sphere": Sphere([0.4, 0.1, 0.5], 0.05),
         "capsule": Capsule([0.4, -0.2, 0.45], [0.4, 0.2, 0.45], 0.03),
@@ -74,14 +74,19 @@ def test_beta_against_finite_differences_near_each_shape_panda(panda, name, null
     posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
     circle = vfc.fields.circle_3d(center=(0.4, 0.0, 0.45), radius=0.15, normal=(1.0, 0.0, 0.0))
     plain = vfc.fields.task_to_joint(circle, panda, nullspace=posture)
-    field = avoid(plain, panda, shape, joint_limits=False, null_yield=null_yield)
-    other = avoid(plain, panda, shape, joint_limits=False, null_yield=1.0 - null_yield)
+    field = avoid(plain, panda, shape, joint_limits=False, null_yield=null_yield, circulation=circulation)
+    # the other option: the yield (without circulation), or the circulation (with the same yield)
+    other = (
+        avoid(plain, panda, shape, joint_limits=False, null_yield=1.0 - null_yield, circulation=0.0)
+        if circulation == 0.0
+        else avoid(plain, panda, shape, joint_limits=False, null_yield=null_yield, circulation=0.0)
+    )
     rng = np.random.default_rng(5)
     moved = 0.0
     for q in _near(field, panda, rng, lambda h: 0.0 < h < field.influence, n=4, spread=0.5, q_ref=Q_REST):
         assert _fd_close(field, q, rng.normal(size=7)) < 1e-6
         moved = max(moved, float(np.abs(field.velocity(q) - other.velocity(q)).max()))
-    assert moved > 1e-3  # the posture's yield acts at these configurations (its β is checked)
+    assert moved > 1e-3  # the yield or the circulation acts at these configurations (its β is checked)
 
 
 def test_beta_against_finite_differences_near_a_joint_limit(panda):
@@ -200,6 +205,11 @@ def test_default_links_follow_the_chain(panda):
         ({"task_weight": 1.5}, "task_weight", InputError),
         ({"null_yield": 1.5}, "null_yield", InputError),
         ({"null_yield": -0.1}, "null_yield", InputError),
+        ({"circulation": -0.5}, "circulation", InputError),
+        ({"circulation": np.inf}, "circulation", InputError),
+        ({"circulation_axis": [0.0, 0.0, 0.0]}, "circulation_axis", InputError),
+        ({"circulation_axis": [0.0, np.nan, 1.0]}, "circulation_axis", InputError),
+        ({"circulation_axis": [0.0, 1.0]}, "circulation_axis", InputError),
         ({"links": ["no_such_joint"]}, "links", JointNotFoundError),
         ({"links": [LinkCapsule("elbow", (0, 0, 0), (0, 0, -0.45), -0.1)]}, "links", InputError),
         ({"links": [42]}, "links", InputError),

@@ -120,6 +120,31 @@ def test_panda_attractor_past_an_obstacle_beside_the_hand(panda, shape):
     assert min(bare[0], bare[-1]) > field.margin + field.influence  # start and goal out of reach
 
 
+@pytest.mark.parametrize("shape", ["sphere", "box", "capsule"])
+def test_panda_attractor_round_an_obstacle_centred_on_its_straight_path(panda, shape):
+    """Head on: the defaults for a point attractor (the yield, the circulation over the top) get it past."""
+    start = panda.task_position(Q_REST)
+    goal = start + [0.0, 0.45, 0.0]
+    attractor = vfc.fields.TaskPointAttractor(goal, 2.0, max_speed=0.25)
+    posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
+    plain = vfc.fields.task_to_joint(attractor, panda, nullspace=posture)
+    c = 0.5 * (start + goal)  # on the hand's straight path, half way
+    obstacle = {
+        "sphere": Sphere(c, 0.035),
+        "box": Box(c, [0.03, 0.03, 0.03]),
+        "capsule": Capsule(c - [0.0, 0.0, 0.03], c + [0.0, 0.0, 0.03], 0.03),
+    }[shape]
+    field = avoid(plain, panda, obstacle)
+    assert (field.null_yield, field.circulation) == (1.0, 0.25)  # chosen for a field that goes to a point
+    res = _panda_run(panda, field, Q_REST, 6.0)
+    assert field.clearances(res.q).min() >= field.margin / 2
+    assert res.distance[-1] < 5e-3  # the attractor reached
+    assert _inside_limits(panda, res.q)
+    if shape != "sphere":  # the law without them stops in front of a face or a cylinder's side
+        bare = avoid(plain, panda, obstacle, null_yield=0.0, circulation=0.0)
+        assert _panda_run(panda, bare, Q_REST, 6.0).distance[-1] > 0.1
+
+
 def test_panda_joint_target_past_a_limit_stays_inside(panda):
     hi = panda.model.upperPositionLimit[3]
     target = Q_REST.copy()

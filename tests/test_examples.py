@@ -109,6 +109,10 @@ def _check_obstacles(out, tmp_path):
         clear, margin, bare = _numbers(line.split(":", 1)[1])[:3]
         assert clear >= margin / 2 and math.isfinite(bare), line  # clearance >= margin/2 with avoidance
     assert "joints inside their limits: True" in out, out
+    line = next(line for line in out if line.startswith("Panda, attractor round a cube"))
+    clear, margin, held, _, went, stayed = _numbers(line.split(":", 1)[1])[:6]
+    assert clear >= margin / 2 and held >= margin / 2, line
+    assert went < stayed - 50.0, line  # in 2 s it is well past where the law without them stops
 
 
 # script -> (extra arguments, check of its output lines)

@@ -8,7 +8,7 @@ function is ḣ = a·ϑ ≥ −γh, and the field adds one closed-form push per
 constraint to the wrapped ϑ₀::
 
     a_N = a − J⁺J a, y = a_N·ϑ₀     (ϑ₀'s null-space motion along the constraint)
-    ϑ₁ = ϑ₀ − σ g(h) Y/(a·a_N + μ²) a_N, Y = (y − √(y² + ε²)) / 2   (the posture yields)
+    ϑ₁ = ϑ₀ − σ g(h) Y/n_N² a_N, Y = (y − √(y² + ε² n_N²)) / 2, n_N² = a·a_N + μ²  (the posture yields)
     x = −γ h − a·ϑ₁                 (how much ϑ₁ violates the condition)
     S = (x + √(x² + ε²)) / 2         (a smooth max(x, 0), S ≥ max(x, 0))
     u = W a, n² = a·u + μ²           (W = I − (1 − ρ) J⁺J: the task's null space first)
@@ -40,6 +40,7 @@ from ..exceptions import InputError, JointNotFoundError
 from .base import JointField, TaskField, damped_level_into, finite_point, joint_velocity
 from .obstacles import NPARAM, Obstacle, check_obstacles, lower_bound, shape_distance
 from .pose import PoseField
+from .task_point_attractor import TaskPointAttractor
 from .task_to_joint import task_to_joint
 
 if TYPE_CHECKING:
@@ -324,6 +325,9 @@ def _push(
     aN: FloatArray,
     aNd: FloatArray,
     sigma: float,
+    om: FloatArray,
+    omd: FloatArray,
+    psi: float,
     th0: FloatArray,
     be0: FloatArray,
     theta: FloatArray,
@@ -338,7 +342,10 @@ def _push(
     u = W a is the push direction in the metric W (u̇ its rate); λ = g S / n²,
     n² = a·u + μ²; t = ϑ₁ − (a·ϑ₁/n²) u is ϑ₁'s part along the boundary,
     T = √(‖t‖² + ε_t²) and b = κ g S / n: the speed taken out along u is given
-    back along t (κ = 0: none). ht = ∂h/∂t is the constraint's own rate (a
+    back along t (κ = 0: none). With ψ > 0 the circulation ω (ω̇ its rate) joins
+    ϑ₁ in t: t = s − (a·s/n²) u, s = ϑ₁ + ψ ‖ϑ₁‖_ε ω/√(‖ω‖² + ε_ω²)
+    (‖ϑ₁‖_ε = √(‖ϑ₁‖² + ε²)), so that where ϑ₁ points straight at the obstacle
+    (t = 0: a stall) the speed is given back along ω. ht = ∂h/∂t is the constraint's own rate (a
     moving obstacle's; htd its rate along the motion), so the push makes
     a·ϑ + ∂h/∂t ≥ −γh, not only a·ϑ ≥ −γh.
     """
@@ -390,6 +397,24 @@ def _push(
         beta[i] += lamd * u[i] + lam * ud[i]
     if kappa == 0.0:
         return
+    if psi > 0.0:  # the tangent's source s = ϑ₁ + ψ ‖ϑ₁‖_ε ω̂ (in th1, be1 from here on)
+        oo = ood = q1 = q1d = 0.0
+        for i in range(n):
+            oo += om[i] * om[i]
+            ood += 2.0 * om[i] * omd[i]
+            q1 += th1[i] * th1[i]
+            q1d += 2.0 * th1[i] * be1[i]
+        ro = np.sqrt(oo + 1e-6)  # ε_ω = 1e-3 m
+        rod = 0.5 * ood / ro
+        sp = np.sqrt(q1 + eps * eps)
+        fo = psi * sp / ro
+        fod = psi * 0.5 * q1d / (sp * ro) - fo * rod / ro
+        c = cd = 0.0
+        for i in range(n):
+            th1[i] += fo * om[i]
+            be1[i] += fod * om[i] + fo * omd[i]
+            c += a[i] * th1[i]
+            cd += ad[i] * th1[i] + a[i] * be1[i]
     k = c / n2
     kd = cd / n2 - c * aud / (n2 * n2)
     tt = ttd = 0.0
@@ -462,6 +487,7 @@ def avoid_correction(
         opts[9],
         opts[10],
     )
+    psi = opts[11]  # the circulation's weight, and its axis e = opts[12:15]
     n = th0.shape[0]
     for i in range(n):
         theta[i] = th0[i]
@@ -493,6 +519,10 @@ def avoid_correction(
     gv = np.empty(K)  # ∇φ·ḋ of each sphere: ∂h/∂t = −Σ w ∇φ·ḋ
     gvd = np.empty(K)  # its rate, (∇²φ (ṗ − ḋ))·ḋ + ∇φ·d̈
     w = np.empty(K)
+    Om = np.zeros((K, n))  # each sphere's circulation J_pᵀ r_t, r_t = e − (ĝ·e) ĝ, and its rate
+    Omd = np.zeros((K, n))
+    om = np.zeros(n)
+    omd = np.zeros(n)
     for j in range(kinds.shape[0]):
         h = HC[j]
         if h >= D:
@@ -553,6 +583,25 @@ def avoid_correction(
                 + grad[1] * mot[j, 4]
                 + grad[2] * mot[j, 5]
             )
+            if psi > 0.0:
+                gn = np.sqrt(grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2])
+                g0, g1, g2 = grad[0] / gn, grad[1] / gn, grad[2] / gn  # ĝ, and ĝ̇ = (I − ĝĝᵀ) ∇²φ rel / |∇φ|
+                gh = g0 * Hr[0] + g1 * Hr[1] + g2 * Hr[2]
+                n0, n1, n2_ = (Hr[0] - g0 * gh) / gn, (Hr[1] - g1 * gh) / gn, (Hr[2] - g2 * gh) / gn
+                ce = g0 * opts[12] + g1 * opts[13] + g2 * opts[14]
+                cde = n0 * opts[12] + n1 * opts[13] + n2_ * opts[14]
+                r0, r1, r2 = opts[12] - ce * g0, opts[13] - ce * g1, opts[14] - ce * g2
+                s0, s1, s2 = -cde * g0 - ce * n0, -cde * g1 - ce * n1, -cde * g2 - ce * n2_
+                for d in range(n):
+                    Om[k, d] = Jp[0, d] * r0 + Jp[1, d] * r1 + Jp[2, d] * r2
+                    Omd[k, d] = (
+                        Jpd[0, d] * r0
+                        + Jpd[1, d] * r1
+                        + Jpd[2, d] * r2
+                        + Jp[0, d] * s0
+                        + Jp[1, d] * s1
+                        + Jp[2, d] * s2
+                    )
             for d in range(n):
                 A[k, d] = Jp[0, d] * grad[0] + Jp[1, d] * grad[1] + Jp[2, d] * grad[2]
                 Ad[k, d] = (
@@ -566,6 +615,8 @@ def avoid_correction(
         for d in range(n):
             a[d] = 0.0
             ad[d] = 0.0
+            om[d] = 0.0
+            omd[d] = 0.0
         ht = htd = 0.0
         for k in range(K):
             if w[k] == 0.0:
@@ -574,6 +625,8 @@ def avoid_correction(
             for d in range(n):
                 a[d] += w[k] * A[k, d]
                 ad[d] += wd * A[k, d] + w[k] * Ad[k, d]
+                om[d] += w[k] * Om[k, d]
+                omd[d] += wd * Om[k, d] + w[k] * Omd[k, d]
             ht -= w[k] * gv[k]
             htd -= wd * gv[k] + w[k] * gvd[k]
         if m > 0:  # J⁺J a: the task's part of a (u = W a, W = I − (1 − ρ) J⁺J; a_N = a − J⁺J a)
@@ -608,6 +661,9 @@ def avoid_correction(
                 aN,
                 aNd,
                 sigma,
+                om,
+                omd,
+                psi,
                 th0,
                 be0,
                 theta,
@@ -632,6 +688,9 @@ def avoid_correction(
                 zero,
                 zero,
                 0.0,
+                om,
+                omd,
+                psi,
                 th0,
                 be0,
                 theta,
@@ -663,6 +722,9 @@ def avoid_correction(
             eps,
             0.0,
             0.0,
+            0.0,
+            zero,
+            zero,
             0.0,
             zero,
             zero,
@@ -708,6 +770,8 @@ class AvoidField(JointField):
         limit_margin: float,
         limit_influence: float,
         null_yield: float = 0.0,
+        circulation: float = 0.0,
+        circulation_axis: Any = (0.0, 0.0, 1.0),
     ) -> None:
         """Use :func:`avoid`."""
         self.field, self.robot, self._arm = field, robot, robot
@@ -717,6 +781,8 @@ class AvoidField(JointField):
         self.tangent = tangent
         self.task_weight = task_weight if robot.task_dim < robot.nv else 1.0
         self.null_yield = null_yield if robot.task_dim < robot.nv else 0.0
+        self.circulation = circulation
+        self.circulation_axis = np.asarray(circulation_axis, dtype=float) / np.linalg.norm(circulation_axis)
         self._noJ = np.zeros((0, robot.nv))
         self.softness = 0.01  # τ [m] of the soft-min over the cover spheres
         self.joint_limits, self.limit_margin, self.limit_influence = (
@@ -793,7 +859,7 @@ class AvoidField(JointField):
         self._disp = np.zeros((len(obstacles), 3))  # each obstacle's displacement d(time) [m]
         self._anchor_q, self._anchor_disp = np.zeros(robot.nq), np.zeros((len(obstacles), 3))
         self._slack = -1.0  # [m]; ≤ 0: no anchor
-        # τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits, σ: the push's scalars, one array (one argument)
+        # τ, D, γ, ε, μ², κ, ε_t, λ of J⁺, ρ, D of the limits, σ, ψ, e: the push's scalars, one array
         self._opts = np.array(
             [
                 self.softness,
@@ -807,6 +873,8 @@ class AvoidField(JointField):
                 self.task_weight,
                 limit_influence,
                 self.null_yield,
+                circulation,
+                *self.circulation_axis,
             ]
         )
 
@@ -1007,7 +1075,9 @@ def avoid(
     smoothing: float = 0.01,
     tangent: float = 1.0,
     task_weight: float = 0.1,
-    null_yield: float = 0.0,
+    null_yield: float | None = None,
+    circulation: float | None = None,
+    circulation_axis: Any = (0.0, 0.0, 1.0),
     link_radius: Any = 0.05,
     limit_margin: float = 0.05,
     limit_influence: float = 0.2,
@@ -1046,9 +1116,22 @@ def avoid(
             task's null space against a constraint in reach (a posture field pulling
             the links back towards an obstacle) is taken out before the push, so the
             posture yields while the push moves the links through the null space;
-            0 (the default): none, the posture and the push can balance at a spurious
-            equilibrium; 1 removes those, but the links then drift through the null space
-            while in reach (docs/obstacles.md: measured both ways).
+            0: none, the posture and the push can balance at a spurious equilibrium;
+            1 removes those, but the links then drift through the null space while in
+            reach, which costs a contour its tracking. None (the default): 1 when the
+            wrapped field goes to a point (a :class:`~vfc_pin.fields.TaskPointAttractor`),
+            0 otherwise (docs/obstacles.md: measured both ways).
+        circulation: ψ ≥ 0: where ϑ₀ points straight at an obstacle (its part along
+            the boundary, which κ gives the speed back along, is zero: a stall in
+            front of a face), give the speed back along the boundary towards
+            ``circulation_axis`` instead: the closest points' joint motion
+            J_pᵀ (e − (ĝ·e) ĝ), ĝ the obstacle's outward normal, weighed ψ against ϑ₀'s
+            own tangential part. 0: none. None (the default): 0.25 for a field that
+            goes to a point, 0 otherwise (a contour is better left to its own
+            tangential part). Needs ``tangent`` > 0.
+        circulation_axis: e (3,), the world direction to go round obstacles
+            towards (normalised; default +z, over them). No circulation where the
+            normal is along e (the obstacle's top and bottom).
         link_radius: [m] of the default capsules: a number, or a dict joint name -> radius.
         limit_margin: [rad] > 0 kept from each joint limit.
         limit_influence: [rad] > 0, the influence distance of the limits.
@@ -1071,6 +1154,14 @@ def avoid(
         )
     obs = check_obstacles(obstacles)
     margin = positive_scalar(margin, "margin", "m")
+    to_point = isinstance(field.task_field(), TaskPointAttractor)  # it must get past: yield, circulate
+    if null_yield is None:
+        null_yield = 1.0 if to_point else 0.0
+    if circulation is None:
+        circulation = 0.25 if to_point else 0.0
+    axis = vector(circulation_axis, 3, "circulation_axis", "(3,) world direction")
+    if not np.linalg.norm(axis) > 0.0:
+        raise InputError("circulation_axis must be a non-zero (3,) direction, got zeros", "circulation_axis")
     caps = _check_links(robot, links, link_radius)
     return AvoidField(
         field,
@@ -1087,6 +1178,8 @@ def avoid(
         positive_scalar(limit_margin, "limit_margin", "rad"),
         positive_scalar(limit_influence, "limit_influence", "rad"),
         _unit(null_yield, "null_yield"),
+        positive_scalar(circulation, "circulation", allow_zero=True),
+        axis,
     )
 
 
