@@ -519,8 +519,9 @@ def avoid_correction(
     gv = np.empty(K)  # ∇φ·ḋ of each sphere: ∂h/∂t = −Σ w ∇φ·ḋ
     gvd = np.empty(K)  # its rate, (∇²φ (ṗ − ḋ))·ḋ + ∇φ·d̈
     w = np.empty(K)
-    Om = np.zeros((K, n))  # each sphere's circulation J_pᵀ r_t, r_t = e − (ĝ·e) ĝ, and its rate
-    Omd = np.zeros((K, n))
+    Kc = K if psi > 0.0 else 1  # each sphere's circulation J_pᵀ r_t, r_t = e − (ĝ·e) ĝ, and its rate
+    Om = np.zeros((Kc, n))
+    Omd = np.zeros((Kc, n))
     om = np.zeros(n)
     omd = np.zeros(n)
     for j in range(kinds.shape[0]):
@@ -625,8 +626,10 @@ def avoid_correction(
             for d in range(n):
                 a[d] += w[k] * A[k, d]
                 ad[d] += wd * A[k, d] + w[k] * Ad[k, d]
-                om[d] += w[k] * Om[k, d]
-                omd[d] += wd * Om[k, d] + w[k] * Omd[k, d]
+            if psi > 0.0:
+                for d in range(n):
+                    om[d] += w[k] * Om[k, d]
+                    omd[d] += wd * Om[k, d] + w[k] * Omd[k, d]
             ht -= w[k] * gv[k]
             htd -= wd * gv[k] + w[k] * gvd[k]
         if m > 0:  # J⁺J a: the task's part of a (u = W a, W = I − (1 − ρ) J⁺J; a_N = a − J⁺J a)
