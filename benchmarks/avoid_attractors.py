@@ -8,8 +8,8 @@ posture ``JointPointAttractor(q_rest, 1)`` in the null space); half way, a ball 
 in x and z (9 positions x 3 shapes = 27 setups). The plant: stick-slip friction, torque limits, the
 robust VFC at 1 kHz, with the hand gains of ``tests/test_avoid_loop.py`` (M̄ = M(q_rest), K_r = 20,
 ξ = 20 ms) and with ``suggest_gains``. Each row: how many setups end within 5 mm of the goal after
-``--duration`` s, the worst final distance, the smallest link-obstacle clearance (margin 50 mm), and
-in how many the controller's constructor gave a ``GainWarning``.
+``--duration`` s, the worst final distance, the smallest link-obstacle clearance (margin 50 mm), how
+close any joint came to its limits, and in how many the controller's constructor gave a ``GainWarning``.
 
 Then the notebook's contour (the Panda circle past a ball and a box, 8 s): the largest distance to
 the circle after 3 s and the smallest clearance, for the same options: why a contour keeps the
@@ -81,24 +81,27 @@ def main() -> None:
     plain = vfc.fields.task_to_joint(attractor, panda, nullspace=posture)
     print(f"vfc_pin {vfc.__version__}, Python {platform.python_version()}, {platform.machine()}")
     print(f"\nPoint attractor, 27 setups, {args.duration:g} s:\n")
+    lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
     print(
-        "| gains | option | within 5 mm | worst final [mm] | smallest clearance [mm] | constructor warned |"
+        "| gains | option | within 5 mm | worst final [mm] | smallest clearance [mm] "
+        "| closest to a joint limit [rad] | constructor warned |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for tuned in (False, True):
         for name, kw in OPTIONS.items():
-            final, clear, warned = [], [], 0
+            final, clear, inside, warned = [], [], [], 0
             for obstacle in setups(start, goal):
                 field = avoid(plain, panda, obstacle, **kw)
                 res, w = run(panda, field, args.duration, tuned)
                 final.append(res.distance[-1])
                 clear.append(field.clearances(res.q).min())
+                inside.append(np.minimum(res.q - lo, hi - res.q).min())
                 warned += w
             final, clear = 1e3 * np.array(final), 1e3 * np.array(clear)
             gains = "suggest_gains" if tuned else "hand (the tests')"
             print(
                 f"| {gains} | {name} | {int((final < 5.0).sum())} / {final.size} | {final.max():.1f} "
-                f"| {clear.min():.1f} | {warned} / {final.size} |"
+                f"| {clear.min():.1f} | {min(inside):.2f} | {warned} / {final.size} |"
             )
     centre = np.array([0.40, 0.0, 0.45])
     circle = vfc.fields.circle_3d(center=centre, radius=0.15, normal=(1.0, 0.0, 0.0))

@@ -145,6 +145,24 @@ def test_panda_attractor_round_an_obstacle_centred_on_its_straight_path(panda, s
         assert _panda_run(panda, bare, Q_REST, 6.0).distance[-1] > 0.1
 
 
+def test_panda_limit_holds_where_an_obstacles_push_drives_the_joint_into_it(panda):
+    """The pushes are applied one after another, the limits last: the obstacle's (with the yield) cannot undo them.
+
+    Pushes each computed on ϑ₀ and summed took joint 5 0.28 rad past its limit here.
+    """
+    start = panda.task_position(Q_REST)
+    goal = start + [0.0, 0.45, 0.0]
+    attractor = vfc.fields.TaskPointAttractor(goal, 2.0, max_speed=0.25)
+    posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
+    plain = vfc.fields.task_to_joint(attractor, panda, nullspace=posture)
+    cube = Box(0.5 * (start + goal) + [0.03, 0.0, 0.03], [0.03, 0.03, 0.03])
+    field = avoid(plain, panda, cube, null_yield=1.0, circulation=0.0)
+    res = _panda_run(panda, field, Q_REST, 6.0)
+    lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
+    assert np.minimum(res.q - lo, hi - res.q).min() >= field.limit_margin / 2
+    assert field.clearances(res.q).min() >= field.margin / 2
+
+
 def test_panda_joint_target_past_a_limit_stays_inside(panda):
     hi = panda.model.upperPositionLimit[3]
     target = Q_REST.copy()

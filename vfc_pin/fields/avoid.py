@@ -4,16 +4,17 @@ The law (docs page ``docs/obstacles.md``). Each obstacle j has one clearance
 h_j(q) = softmin_k (φ_j(p_k) − r_k) − margin over the cover spheres k of every
 link (a lower bound of the smallest), each bounded joint two (q − lower − δ,
 upper − q − δ); a = ∇h (nv,). The barrier condition of a control barrier
-function is ḣ = a·ϑ ≥ −γh, and the field adds one closed-form push per
-constraint to the wrapped ϑ₀::
+function is ḣ = a·ϑ ≥ −γh, and the field pushes the wrapped ϑ₀ by one
+closed-form step per constraint, one after another (the obstacles, then the
+joint limits), each on the ϑ̂ the previous ones left (ϑ̂ = ϑ₀ for the first)::
 
-    a_N = a − J⁺J a, y = a_N·ϑ₀     (ϑ₀'s null-space motion along the constraint)
-    ϑ₁ = ϑ₀ − σ g(h) Y/n_N² a_N, Y = (y − √(y² + ε² n_N²)) / 2, n_N² = a·a_N + μ²  (the posture yields)
+    a_N = a − J⁺J a, y = a_N·ϑ̂      (the null-space motion along the constraint)
+    ϑ₁ = ϑ̂ − σ g(h) Y/n_N² a_N, Y = (y − √(y² + ε² n_N²)) / 2, n_N² = a·a_N + μ²  (the posture yields)
     x = −γ h − a·ϑ₁                 (how much ϑ₁ violates the condition)
     S = (x + √(x² + ε²)) / 2         (a smooth max(x, 0), S ≥ max(x, 0))
     u = W a, n² = a·u + μ²           (W = I − (1 − ρ) J⁺J: the task's null space first)
-    t = ϑ₁ − (a·ϑ₁ / n²) u           (ϑ₁'s part along the boundary), T = √(‖t‖² + ε_t²)
-    ϑ = ϑ₀ + Σ [ϑ₁ − ϑ₀ + g(h) (S/n² u + κ S/(n T) t)]
+    t = s − (a·s / n²) u             (s = ϑ₁ + ψ ‖ϑ₁‖_ε ω̂ along the boundary), T = √(‖t‖² + ε_t²)
+    ϑ̂ ← ϑ₁ + g(h) (S/n² u + κ S/(n T) t)
 
 with g a C² gate: 1 for h ≤ D/2, 0 for h ≥ D (D the influence distance); σ = 0 and
 J = 0 on a square arm (no null space). So
@@ -524,6 +525,8 @@ def avoid_correction(
     Omd = np.zeros((Kc, n))
     om = np.zeros(n)
     omd = np.zeros(n)
+    cur = np.empty(n)  # the field so far (ϑ₀ and the pushes before this constraint) and its rate
+    curd = np.empty(n)
     for j in range(kinds.shape[0]):
         h = HC[j]
         if h >= D:
@@ -646,6 +649,8 @@ def avoid_correction(
                 ud[d] = ad[d] - (1.0 - rho) * pad[d]
                 aN[d] = a[d] - pa[d]
                 aNd[d] = ad[d] - pad[d]
+            cur[:] = theta  # the constraints one after another: each pushes the field as the last left it
+            curd[:] = beta
             _push(
                 a,
                 ad,
@@ -667,12 +672,14 @@ def avoid_correction(
                 om,
                 omd,
                 psi,
-                th0,
-                be0,
+                cur,
+                curd,
                 theta,
                 beta,
             )
         else:
+            cur[:] = theta
+            curd[:] = beta
             _push(
                 a,
                 ad,
@@ -694,8 +701,8 @@ def avoid_correction(
                 om,
                 omd,
                 psi,
-                th0,
-                be0,
+                cur,
+                curd,
                 theta,
                 beta,
             )
@@ -711,6 +718,8 @@ def avoid_correction(
             a[e] = 0.0
             ad[e] = 0.0
         a[d] = sgn
+        cur[:] = theta  # the limits last: what the obstacles' pushes left is kept inside them
+        curd[:] = beta
         _push(
             a,
             ad,
@@ -732,8 +741,8 @@ def avoid_correction(
             zero,
             zero,
             0.0,
-            th0,
-            be0,
+            cur,
+            curd,
             theta,
             beta,
         )
