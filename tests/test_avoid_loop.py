@@ -146,7 +146,7 @@ def test_panda_attractor_round_an_obstacle_centred_on_its_straight_path(panda, s
 
 
 def test_panda_limit_holds_where_an_obstacles_push_drives_the_joint_into_it(panda):
-    """The pushes are applied one after another, the limits last: the obstacle's (with the yield) cannot undo them.
+    """Pushes one after another, the limits last: the obstacle's (with the yield) cannot undo them.
 
     Pushes each computed on ϑ₀ and summed took joint 5 0.28 rad past its limit here.
     """
