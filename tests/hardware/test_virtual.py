@@ -62,6 +62,28 @@ def test_paper_targets_at_400_hz(paper, tmp_path):
     assert page.stat().st_size > 10_000
 
 
+def test_the_arm_waits_braked_for_a_controller_whose_first_step_takes_seconds(paper):
+    """A cold numba cache: the first step compiles for seconds before the first torque (past idle_timeout)."""
+    s, va = paper
+
+    class Cold(type(s.controller)):
+        def step(self, q, v):
+            if not getattr(self, "compiled", False):
+                time.sleep(2.5)  # longer than the arm's idle timeout (2 s)
+                self.compiled = True
+            return super().step(q, v)
+
+    ctrl = Cold.__new__(Cold)
+    ctrl.__dict__.update(s.controller.__dict__)
+    res = hw.run(
+        hw.UdpArm(va.address, s.robot),
+        ctrl,
+        0.5,
+        safety=hw.Safety(torque_limits=True, max_speed=10.0, watchdog_periods=100),
+    )
+    assert len(res) == round(0.5 / s.sample_time) and res.t[-1] > 0.4  # the arm moved on after the wait
+
+
 def test_mujoco_engine_serves_the_same_chain():
     pytest.importorskip("mujoco")
     s = demo_setup("paper")

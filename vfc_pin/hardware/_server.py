@@ -67,6 +67,9 @@ class ArmConfig:
     torque_timeout: float = 0.25
     #: a client silent this long [s] ends its session (the arm resets and waits for a HELLO)
     idle_timeout: float = 2.0
+    #: a client that sends no first torque this long [s] after its HELLO ends its session; the arm holds
+    #: still meanwhile (brakes on), and a controller compiling its laws on a cold cache takes seconds
+    hold_timeout: float = 120.0
     parent_pid: int | None = None
     #: a real-time FIFO priority for the arm's process, or None
     realtime: int | None = None
@@ -207,7 +210,7 @@ class _Arm:
                 continue
             if event in ("bye", "hello") or not self.alive():
                 return
-            if tau is None and _now() - last_heard > cfg.idle_timeout * 1e9:
+            if tau is None and _now() - last_heard > cfg.hold_timeout * 1e9:
                 return
         t0 = last_heard = _now()
         held = 0
