@@ -1143,7 +1143,9 @@ def avoid(
             tangential part). Needs ``tangent`` > 0.
         circulation_axis: e (3,), the world direction to go round obstacles
             towards (normalised; default +z, over them). No circulation where the
-            normal is along e (the obstacle's top and bottom).
+            normal is along e (the obstacle's top and bottom), and none on an arm
+            whose tool cannot move along e (a planar arm in the x–y plane: give
+            an axis in its plane).
         link_radius: [m] of the default capsules: a number, or a dict joint name -> radius.
         limit_margin: [rad] > 0 kept from each joint limit.
         limit_influence: [rad] > 0, the influence distance of the limits.
