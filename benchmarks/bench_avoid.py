@@ -15,12 +15,17 @@ count:
   near   one configuration with the first obstacle in reach of the hand (the others far): the check,
          one ``computeJointJacobiansTimeVariation`` and the compiled push with its exact β.
 The target of the issue: <= 2x the wrapped field for up to 8 obstacles.
+
+Last, the closed loop: the notebook's Panda circle past a ball and a box, 8 s at 1 kHz with stick-slip
+friction and the robust VFC (``simulate``, engine fastn), CPU time with and without ``avoid``, min of 3
+interleaved runs: what a whole sample costs where the obstacles are in reach nearly all the time.
 """
 
 from __future__ import annotations
 
 import argparse
 import platform
+import time
 
 import numpy as np
 from _cases import Q_REST, panda_circle
@@ -135,6 +140,43 @@ def main() -> None:
             t, b = best[(count, regime)] / Q.shape[0], base_flow
             checks = f"{full_checks(f, Q, V)} / {Q.shape[0]}"
         print(f"{count:>9} {regime:>6} {1e6 * t:>11.1f} {t / b:>6.2f} {checks:>12}")
+    closed_loop()
+
+
+def closed_loop() -> None:
+    """CPU time of the notebook's Panda contour with and without avoid (min of 3, interleaved)."""
+    panda, _ = panda_circle()
+    centre = np.array([0.40, 0.0, 0.45])
+    circle = vfc.fields.circle_3d(center=centre, radius=0.15, normal=(1.0, 0.0, 0.0))
+    posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
+    plain = vfc.fields.task_to_joint(circle, panda, nullspace=posture)
+    shapes = [Sphere(centre + (0.11, 0.0, 0.15), 0.035), Box(centre + (0.125, 0.15, 0.0), (0.02, 0.03, 0.02))]
+    safe = avoid(plain, panda, shapes, margin=0.05)
+
+    def run(field):
+        ctrl = vfc.control.RobustVFC(
+            field,
+            Mbar=panda.mass_matrix(Q_REST),
+            Kr=20.0,
+            xi=0.02,
+            sample_time=0.001,
+            torque_limits=panda.torque_limits,
+        )
+        t = time.process_time()
+        res = vfc.simulate(panda, ctrl, Q_REST, duration=8.0, friction=True, torque_limits=True)
+        return time.process_time() - t, res
+
+    best = {"plain": np.inf, "avoid": np.inf}
+    for _ in range(4):  # the first round compiles
+        for name, field in (("plain", plain), ("avoid", safe)):
+            t, res = run(field)
+            best[name] = min(best[name], t)
+    reach = float(np.mean(safe.clearances(res.q) < safe.margin + safe.influence))
+    print(
+        f"closed loop, 8000 samples ({res.info['engine']}): {1e6 * best['plain'] / 8000:.1f} µs per sample "
+        f"without avoid, {1e6 * best['avoid'] / 8000:.1f} with ({best['avoid'] / best['plain']:.2f}x), "
+        f"{100 * reach:.0f} % of the samples in reach"
+    )
 
 
 if __name__ == "__main__":
