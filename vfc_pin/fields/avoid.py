@@ -649,63 +649,42 @@ def avoid_correction(
                 ud[d] = ad[d] - (1.0 - rho) * pad[d]
                 aN[d] = a[d] - pa[d]
                 aNd[d] = ad[d] - pad[d]
-            cur[:] = theta  # the constraints one after another: each pushes the field as the last left it
-            curd[:] = beta
-            _push(
-                a,
-                ad,
-                u,
-                ud,
-                h,
-                hd,
-                ht,
-                htd,
-                D,
-                gamma,
-                eps,
-                mu2,
-                kappa,
-                eps_t,
-                aN,
-                aNd,
-                sigma,
-                om,
-                omd,
-                psi,
-                cur,
-                curd,
-                theta,
-                beta,
-            )
-        else:
-            cur[:] = theta
-            curd[:] = beta
-            _push(
-                a,
-                ad,
-                a,
-                ad,
-                h,
-                hd,
-                ht,
-                htd,
-                D,
-                gamma,
-                eps,
-                mu2,
-                kappa,
-                eps_t,
-                zero,
-                zero,
-                0.0,
-                om,
-                omd,
-                psi,
-                cur,
-                curd,
-                theta,
-                beta,
-            )
+            sig = sigma
+        else:  # a square arm: W = I, no null space to yield in
+            for d in range(n):
+                u[d] = a[d]
+                ud[d] = ad[d]
+                aN[d] = 0.0
+                aNd[d] = 0.0
+            sig = 0.0
+        cur[:] = theta  # the constraints one after another: each pushes the field as the last left it
+        curd[:] = beta
+        _push(
+            a,
+            ad,
+            u,
+            ud,
+            h,
+            hd,
+            ht,
+            htd,
+            D,
+            gamma,
+            eps,
+            mu2,
+            kappa,
+            eps_t,
+            aN,
+            aNd,
+            sig,
+            om,
+            omd,
+            psi,
+            cur,
+            curd,
+            theta,
+            beta,
+        )
     L = vi.shape[0]
     for i in range(2 * L):
         h = HL[i]
