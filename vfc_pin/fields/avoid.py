@@ -781,7 +781,7 @@ class AvoidField(JointField):
             limit_margin,
             limit_influence,
         )
-        self.time = 0.0
+        self._time = 0.0  # obstacles as given (the parameters below are at t = 0)
         model = robot.model
         self._model, self._data = (
             model,
@@ -874,10 +874,19 @@ class AvoidField(JointField):
         """Whether an obstacle moves (or the wrapped field depends on time): controllers then set the time."""
         return bool(self._moving) or super().is_timed()
 
+    @property
+    def time(self) -> float:
+        """The time [s] at which moving obstacles are placed; setting it places them."""
+        return self._time
+
+    @time.setter
+    def time(self, t: float) -> None:
+        self._time = real(t, "t", "s")
+        self._place()
+
     def set_time(self, t: float) -> None:
         """Place moving obstacles at time t [s] (no effect on fixed ones), and the wrapped field at t."""
-        self.time = real(t, "t", "s")
-        self._place()
+        self.time = t
         super().set_time(self.time)
 
     def _wrapped_fields(self) -> tuple[JointField, ...]:
@@ -935,8 +944,6 @@ class AvoidField(JointField):
             finite_point(self, q, "q")
             finite_point(self, v, "v")
         th0, be0 = joint_velocity(self.field, q, v)
-        if self._moving:
-            self._place()
         if (
             self._slack > 0.0
             and self._reach is not None
@@ -1004,11 +1011,9 @@ class AvoidField(JointField):
             for i in range(Q.shape[0]):
                 if ts is not None and self._moving:
                     self.time = float(ts[i])
-                    self._place()
                 out[i] = self._clearances(Q[i])[0] + self.margin
         finally:
             self.time = keep
-            self._place()
         return out
 
     def closest_points(self, q: Any) -> list[tuple[FloatArray, FloatArray, float]]:
