@@ -104,17 +104,20 @@ def _install_locators() -> bool:
 STAMPED = _njit is not None and _install_locators()
 
 
-def law(fn: F) -> F:
+def law(fn: F, *, inline: bool = False) -> F:
     """Compile ``fn`` (nopython, cached on disk); without numba, ``fn`` itself.
 
     The returned object is what every caller uses; ``py_func`` (numba's
     attribute, set here too without numba) is the undecorated body.
+    ``inline``: inlined into the compiled bodies that call it (numba's
+    ``inline="always"``; see :func:`inline_law`).
     """
     if _njit is None:  # pragma: no cover - without numba
         fn.py_func = fn  # type: ignore[attr-defined]
         return fn
     _LAW_FILES.add(os.path.abspath(fn.__code__.co_filename))
-    return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+    options = {"inline": "always"} if inline else {}
+    return _njit(cache=True, nogil=True, **options)(fn)  # type: ignore[no-any-return]
 
 
 def inline_law(fn: F) -> F:
@@ -124,11 +127,7 @@ def inline_law(fn: F) -> F:
     functions passes each array with its reference counts (~20-50 ns), more
     than a point distance costs. From Python it is called like any law.
     """
-    if _njit is None:  # pragma: no cover - without numba
-        fn.py_func = fn  # type: ignore[attr-defined]
-        return fn
-    _LAW_FILES.add(os.path.abspath(fn.__code__.co_filename))
-    return _njit(cache=True, nogil=True, inline="always")(fn)  # type: ignore[no-any-return]
+    return law(fn, inline=True)
 
 
 # ------------------------------------------------------------------------- small dense algebra
