@@ -7,6 +7,8 @@ import vfc_pin as vfc
 from vfc_pin.exceptions import InputError, JointNotFoundError, NonFiniteError
 from vfc_pin.fields import Box, Capsule, LinkCapsule, Sphere, avoid, link_capsules
 
+from .simulate.test_fastn import continuous_paper_arm
+
 ARM = vfc.paper_arm()
 JF = vfc.fields.task_to_joint(vfc.fields.PaperCircle(), ARM)
 
@@ -242,11 +244,6 @@ def test_a_task_field_is_mapped_first_and_keeps_its_curve():
     assert clearance == pytest.approx(np.linalg.norm(link_pt - obs_pt), abs=1e-9)
 
 
-def _continuous_paper_arm():
-    xml = vfc.robot.bundled_urdf_path().read_text().replace('type="revolute"', 'type="continuous"')
-    return vfc.Robot.from_urdf(xml, ee_frame="tip", task_axes="xz")
-
-
 def _cover_centres(field, q):
     """World positions (K, 3) of the field's cover-sphere centres at q (Pinocchio, independent of the law)."""
     import pinocchio as pin
@@ -263,7 +260,7 @@ def test_the_reach_bound_holds_between_configurations(panda, arm_name):
     """reach_moved bounds how far every cover centre moves between two configurations (q, q + Δ)."""
     from vfc_pin.fields.avoid import reach_moved
 
-    robot = panda if arm_name == "panda" else _continuous_paper_arm()
+    robot = panda if arm_name == "panda" else continuous_paper_arm()
     jf = vfc.fields.JointPointAttractor(robot.neutral(), 1.0, robot=robot)
     field = avoid(jf, robot, Sphere([0.0, 0.0, 5.0], 0.05), joint_limits=False)
     assert field._reach is not None
