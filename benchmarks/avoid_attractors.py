@@ -24,11 +24,11 @@ import platform
 import warnings
 
 import numpy as np
+from _cases import Q_REST, load_panda, panda_hand_gains, panda_obstacle_contour
 
 import vfc_pin as vfc
 from vfc_pin.fields import Box, Capsule, Sphere, avoid
 
-Q_REST = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 OPTIONS = {
     "neither (σ = 0, ψ = 0)": {"null_yield": 0.0, "circulation": 0.0},
     "yield (σ = 1, ψ = 0)": {"null_yield": 1.0, "circulation": 0.0},
@@ -41,8 +41,7 @@ def run(panda, field, duration, tuned):
     if tuned:
         kwargs = vfc.tuning.suggest_gains(panda, 0.001, field, Q_REST).controller_kwargs()
     else:
-        kwargs = dict(Mbar=panda.mass_matrix(Q_REST), Kr=20.0, xi=0.02, sample_time=0.001)
-        kwargs["torque_limits"] = panda.torque_limits
+        kwargs = panda_hand_gains(panda)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", vfc.tuning.GainWarning)
         ctrl = vfc.control.RobustVFC(field, **kwargs)
@@ -68,12 +67,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=6.0)
     args = parser.parse_args()
-    panda = vfc.Robot.from_example_robot_data(
-        "panda",
-        ee_frame="panda_hand",
-        task_axes="xyz",
-        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-    )
+    panda = load_panda()
     posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
     start = panda.task_position(Q_REST)
     goal = start + [0.0, 0.45, 0.0]
@@ -103,10 +97,7 @@ def main() -> None:
                 f"| {gains} | {name} | {int((final < 5.0).sum())} / {final.size} | {final.max():.1f} "
                 f"| {clear.min():.1f} | {min(inside):.2f} | {warned} / {final.size} |"
             )
-    centre = np.array([0.40, 0.0, 0.45])
-    circle = vfc.fields.circle_3d(center=centre, radius=0.15, normal=(1.0, 0.0, 0.0))
-    contour = vfc.fields.task_to_joint(circle, panda, nullspace=posture)
-    shapes = [Sphere(centre + (0.11, 0.0, 0.15), 0.035), Box(centre + (0.125, 0.15, 0.0), (0.02, 0.03, 0.02))]
+    contour, shapes = panda_obstacle_contour(panda)
     print("\nThe notebook's contour past a ball and a box, 8 s, hand gains:\n")
     print("| option | largest distance after 3 s [mm] | smallest clearance [mm] |")
     print("|---|---|---|")

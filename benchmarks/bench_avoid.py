@@ -28,7 +28,7 @@ import platform
 import time
 
 import numpy as np
-from _cases import Q_REST, panda_circle
+from _cases import Q_REST, load_panda, panda_circle, panda_hand_gains, panda_obstacle_contour
 from bench_fields import interleaved_best
 
 import vfc_pin as vfc
@@ -145,23 +145,12 @@ def main() -> None:
 
 def closed_loop() -> None:
     """CPU time of the notebook's Panda contour with and without avoid (min of 3, interleaved)."""
-    panda, _ = panda_circle()
-    centre = np.array([0.40, 0.0, 0.45])
-    circle = vfc.fields.circle_3d(center=centre, radius=0.15, normal=(1.0, 0.0, 0.0))
-    posture = vfc.fields.JointPointAttractor(Q_REST, 1.0, robot=panda)
-    plain = vfc.fields.task_to_joint(circle, panda, nullspace=posture)
-    shapes = [Sphere(centre + (0.11, 0.0, 0.15), 0.035), Box(centre + (0.125, 0.15, 0.0), (0.02, 0.03, 0.02))]
+    panda = load_panda()
+    plain, shapes = panda_obstacle_contour(panda)
     safe = avoid(plain, panda, shapes, margin=0.05)
 
     def run(field):
-        ctrl = vfc.control.RobustVFC(
-            field,
-            Mbar=panda.mass_matrix(Q_REST),
-            Kr=20.0,
-            xi=0.02,
-            sample_time=0.001,
-            torque_limits=panda.torque_limits,
-        )
+        ctrl = vfc.control.RobustVFC(field, **panda_hand_gains(panda))
         t = time.process_time()
         res = vfc.simulate(panda, ctrl, Q_REST, duration=8.0, friction=True, torque_limits=True)
         return time.process_time() - t, res
