@@ -348,7 +348,9 @@ def _push(
     (‖ϑ₁‖_ε = √(‖ϑ₁‖² + ε²)), so that where ϑ₁ points straight at the obstacle
     (t = 0: a stall) the speed is given back along ω. ht = ∂h/∂t is the constraint's own rate (a
     moving obstacle's; htd its rate along the motion), so the push makes
-    a·ϑ + ∂h/∂t ≥ −γh, not only a·ϑ ≥ −γh.
+    a·ϑ + ∂h/∂t ≥ −γh, not only a·ϑ ≥ −γh. Here ϑ₀, β₀ (``th0``, ``be0``) are the
+    field this push acts on: the wrapped field with the pushes of the constraints
+    before this one (:func:`avoid_correction` applies them in turn).
     """
     G, Gp = gate(h, D)
     if G == 0.0:
